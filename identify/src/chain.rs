@@ -16,6 +16,14 @@
 //! per unit axle load at s, IL_g(s) = a(s) + b(s)·s_g − (s_g − s)₊ between supports, so an
 //! isolated signal's response is the piecewise-linear −Σ_g w_g·(s_g − s)₊ with kinks at the
 //! gauges, and a global signal's response is Σ_g w_g·IL_g(s).
+//!
+//! **Measured or modelled influence lines.** On a real deck the girders share the load through
+//! the deck and the cross-members, so a gauge's influence line is not the 1-D beam's and an
+//! isolated signal's response is not exactly the triangle (a cross-member inside the chain adds
+//! the response to its transfer force). When the site gives every gauge of the chain its own
+//! influence line for a load in the lane (`weigh.influence_lines` with `channel` set: the FE
+//! model's, or calibrated), the responses are the same combinations of those lines,
+//! R_j(s) = Σ_g w_jg·IL_g(s) (µε per kN), which holds for any deck the lines describe.
 
 use bwim_site::{Direction, Site};
 
@@ -319,8 +327,57 @@ impl Chain {
         basis
     }
 
-    /// Fit signals that cancel what is linear along the chain and the given mode shapes.
+    /// Each gauge's influence line for a load in this lane as a function of travel position
+    /// (µε per kN, linear between the ordinates), from the site's per-channel lines; `None`
+    /// unless every gauge of the chain has one.
+    pub fn gauge_lines(&self, site: &Site) -> Option<Vec<Pwl>> {
+        self.channels
+            .iter()
+            .map(|&c| {
+                let name = &site.channels[c].name;
+                let il = site
+                    .weigh
+                    .influence_lines
+                    .iter()
+                    .find(|il| il.lane == self.lane && il.channel.as_deref() == Some(name))?;
+                let n = il.microstrain_per_kn.len();
+                if n < 2 || il.dx_m.is_nan() || il.dx_m <= 0.0 {
+                    return None;
+                }
+                // One zero ordinate beyond each end: the line is zero outside its table.
+                let mut pts: Vec<(f64, f64)> = (0..n + 2)
+                    .map(|k| {
+                        let x = il.x0_m + (k as f64 - 1.0) * il.dx_m;
+                        let y =
+                            if k == 0 || k == n + 1 { 0.0 } else { il.microstrain_per_kn[k - 1] };
+                        let s = match self.direction {
+                            Direction::Positive => x,
+                            Direction::Negative => self.bridge_len - x,
+                        };
+                        (s, y)
+                    })
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Pwl::new(pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect())
+            })
+            .collect()
+    }
+
+    /// Fit signals that cancel what is linear along the chain and the given mode shapes, with
+    /// the triangles' (kinks at the gauges) responses and the transfer-force nuisance groups.
     pub fn isolated_basis(&self, modes: &[Vec<f64>]) -> Result<FitBasis, IdentifyError> {
+        self.isolated_basis_with(modes, None, true)
+    }
+
+    /// As [`Chain::isolated_basis`]; with `lines` (every gauge's influence line for a load in
+    /// the chain's lane, see [`Chain::gauge_lines`]) the responses and the per-VSSB components
+    /// are the lines' combinations; with `transfer` the transfer-force groups are added.
+    pub fn isolated_basis_with(
+        &self,
+        modes: &[Vec<f64>],
+        lines: Option<&[Pwl]>,
+        transfer: bool,
+    ) -> Result<FitBasis, IdentifyError> {
         let n = self.len();
         let mut nuis = vec![vec![1.0; n], self.s.clone()];
         nuis.extend(modes.iter().cloned());
@@ -333,9 +390,13 @@ impl Chain {
                 modes.len()
             )));
         }
+        let combine = |w: &[f64]| match lines {
+            Some(ls) => Pwl::combine(&w.iter().zip(ls).map(|(wg, l)| (*wg, l)).collect::<Vec<_>>()),
+            None => kink_response(&self.s, w),
+        };
         let responses = rows
             .iter()
-            .map(|w| kink_response(&self.s, w))
+            .map(|w| combine(w))
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| IdentifyError::Site("bad isolated response".into()))?;
         let k = self.vssbs.len();
@@ -350,14 +411,22 @@ impl Chain {
         let t = q * c.transpose() * cct;
         let mut components = Vec::new();
         for (kk, v) in self.vssbs.iter().enumerate() {
-            let peak = v.response.max_abs().max(1e-300);
+            let own = match lines {
+                Some(_) => {
+                    let mut w = vec![0.0; n];
+                    v.idx.iter().zip(&v.w).for_each(|(&g, &wg)| w[g] = wg);
+                    combine(&w).ok_or_else(|| IdentifyError::Site("bad VSSB response".into()))?
+                }
+                None => v.response.clone(),
+            };
+            let peak = own.max_abs().max(1e-300);
             let per: Vec<Pwl> = (0..rows.len())
-                .map(|j| Pwl::combine(&[(t[(j, kk)] / peak, &v.response)]))
+                .map(|j| Pwl::combine(&[(t[(j, kk)] / peak, &own)]))
                 .collect::<Option<Vec<_>>>()
                 .ok_or_else(|| IdentifyError::Site("bad VSSB component".into()))?;
             components.push(per);
         }
-        let nuisance = self.transfer_groups(&responses);
+        let nuisance = if transfer { self.transfer_groups(&responses) } else { Vec::new() };
         Ok(FitBasis { rows, responses, components, nuisance })
     }
 

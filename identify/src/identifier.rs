@@ -95,7 +95,9 @@ impl Identifier {
                 Some(b) => b.mode_strain_shapes(&chain.x, s.nuisance_modes)?,
                 None => Vec::new(),
             };
-            let iso_basis = chain.isolated_basis(&modes)?;
+            let lines = if s.use_channel_influence_lines { chain.gauge_lines(site) } else { None };
+            let transfer = lines.is_none() || s.influence_lines_transfer_force;
+            let iso_basis = chain.isolated_basis_with(&modes, lines.as_deref(), transfer)?;
             let global_basis = match (&beam, s.fit_signal) {
                 (Some(b), FitSignal::IsolatedThenGlobal) => {
                     let gm = b.mode_strain_shapes(&chain.x, s.global_nuisance_modes)?;

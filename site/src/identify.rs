@@ -122,6 +122,18 @@ pub struct IdentifySettings {
     /// least one such VSSB remains: the transfer force is a broad response of its own sign that
     /// would otherwise stand out as extra axles, most on the chain of the less loaded girder.
     pub detect_skip_transfer_vssbs: bool,
+    /// Fit the isolated signals with responses built from the site's per-channel influence
+    /// lines of the chain's gauges (`weigh.influence_lines` with `channel` set, theoretical or
+    /// calibrated) when every gauge has one for a load in the chain's lane: the deck's load
+    /// sharing and the cross-members' transfer forces are then in the responses. Without such
+    /// lines (or with `false`) the exact triangles of the 1-D chain are used.
+    pub use_channel_influence_lines: bool,
+    /// With influence-line responses: also fit the transfer-force groups (see
+    /// `transfer_force_x_m`) for what the lines miss: a vehicle off the lane centre, for which
+    /// the lines' share of the cross-member force is wrong. (Measured on `bwim eval --quick`
+    /// at noise 0: without them a vehicle at the roadway centre reads 1–2 % fast; adding the
+    /// lines of the other lanes as free components instead was ill-conditioned and worse.)
+    pub influence_lines_transfer_force: bool,
 }
 
 impl Default for IdentifySettings {
@@ -153,6 +165,8 @@ impl Default for IdentifySettings {
             shared_axle_min_ratio: 0.25,
             transfer_force_x_m: None,
             detect_skip_transfer_vssbs: true,
+            use_channel_influence_lines: true,
+            influence_lines_transfer_force: true,
         }
     }
 }

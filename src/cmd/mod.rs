@@ -33,7 +33,8 @@ pub fn builtin_site() -> Result<Site> {
     Ok(site)
 }
 
-/// Every lane's weighing-signal influence line and each weighing channel's, from the FE model.
+/// Every lane's weighing-signal influence line and, for a load in that lane, the line of each of
+/// its weighing and identification (VSSB chain) channels, from the FE model.
 pub fn theoretical_lines(
     bridge: &BridgeModel,
     site: &Site,
@@ -45,7 +46,13 @@ pub fn theoretical_lines(
             bwim_sim::theoretical_influence_line(bridge, site, lane.id, &settings)
                 .with_context(|| format!("influence line of lane {}", lane.id))?,
         );
-        for ch in &lane.weigh_channels {
+        let mut channels: Vec<&String> = lane.weigh_channels.iter().collect();
+        for ch in &lane.vssb_channels {
+            if !channels.contains(&ch) {
+                channels.push(ch);
+            }
+        }
+        for ch in channels {
             lines.push(
                 bwim_sim::theoretical_channel_influence_line(bridge, site, lane.id, ch, &settings)
                     .with_context(|| format!("influence line of lane {} on {ch}", lane.id))?,
