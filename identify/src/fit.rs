@@ -11,7 +11,7 @@
 //! signal of the chain, as the load is), P_q are per-signal baseline polynomials. When a
 //! low-pass is given the model columns are filtered as the data were.
 //!
-//! The amplitudes α, β are linear: for given (v, τ) they are the least-squares solution (QR),
+//! The amplitudes α, β are linear: for given (v, τ) they are the least-squares solution (normal equations of the unit-scaled columns, Cholesky),
 //! and the cost is the projected residual ‖P⊥(v, τ) y‖². The nonlinear parameters of the
 //! vehicles marked free are found by Levenberg–Marquardt with Marquardt scaling on Kaufman's
 //! Jacobian J = −P⊥ (∂Φ/∂θ) α̂. Vehicles not free keep (v, τ) but their amplitudes are fitted
@@ -135,7 +135,10 @@ struct Columns {
 struct Eval {
     alpha: DVector<f64>,
     resid: DVector<f64>,
-    q: DMatrix<f64>,
+    /// The kept model columns, each scaled to unit norm.
+    phis: DMatrix<f64>,
+    /// Cholesky factor of their Gram matrix.
+    chol: nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>,
     rinv: DMatrix<f64>,
     rss: f64,
     /// For each vehicle, each axle: (first column index, derivative columns).
@@ -288,25 +291,34 @@ impl Problem<'_> {
             return None;
         }
         let phik = DMatrix::from_fn(n, mk, |r, c| phi[(r, keep[c])]);
-        let qr = phik.qr();
-        let r = qr.r();
-        let dmax = (0..mk).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
-        if !(dmax.is_finite() && dmax > 0.0) || (0..mk).any(|i| r[(i, i)].abs() < 1e-9 * dmax) {
+        // Normal equations with column scaling: Φ̃ = Φ·S (unit columns), G = Φ̃ᵀΦ̃ = L·Lᵀ.
+        // Cheaper than a Householder QR of the tall Φ by a factor of ~4 and no explicit Q; the
+        // columns are smooth, local responses, and a pivot below 1e-7 of the largest (a
+        // condition number of Φ̃ above ~1e7) is refused as singular, as the QR refused 1e-9.
+        let scale: Vec<f64> = keep.iter().map(|&c| 1.0 / norms[c]).collect();
+        let mut phis = phik;
+        for (c, sc) in scale.iter().enumerate() {
+            phis.column_mut(c).scale_mut(*sc);
+        }
+        let gram = phis.tr_mul(&phis);
+        let chol = gram.cholesky()?;
+        let l = chol.l();
+        let dmax = (0..mk).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
+        if !(dmax.is_finite() && dmax > 0.0) || (0..mk).any(|i| l[(i, i)].abs() < 1e-7 * dmax) {
             return None;
         }
-        let q = qr.q();
-        let qty = q.transpose() * &y;
-        let rinv_k = r.clone().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
-        let alpha_k = &rinv_k * &qty;
+        let alpha_s = chol.solve(&phis.tr_mul(&y));
+        // R = Lᵀ (Φ̃ = Q·R): R⁻¹ for the standard errors, rows scaled back to Φ's amplitudes.
+        let rinv_s = l.transpose().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
         let mut alpha = DVector::<f64>::zeros(m);
         let mut rinv = DMatrix::<f64>::zeros(m, mk);
         for (c, &kc) in keep.iter().enumerate() {
-            alpha[kc] = alpha_k[c];
-            rinv.set_row(kc, &rinv_k.row(c));
+            alpha[kc] = alpha_s[c] * scale[c];
+            rinv.set_row(kc, &(rinv_s.row(c) * scale[c]));
         }
-        let resid = &y - &q * &qty;
+        let resid = &y - &phis * &alpha_s;
         let rss = resid.norm_squared();
-        Some(Eval { alpha, resid, q, rinv, rss, axle_cols })
+        Some(Eval { alpha, resid, phis, chol, rinv, rss, axle_cols })
     }
 
     fn free_count(vehicles: &[VehicleModel]) -> usize {
@@ -338,8 +350,9 @@ impl Problem<'_> {
                 k += 1;
             }
         }
-        let qtd = ev.q.transpose() * &d;
-        -(d - &ev.q * qtd)
+        // P⊥·D = D − Φ̃·G⁻¹·Φ̃ᵀ·D.
+        let coef = ev.chol.solve(&ev.phis.tr_mul(&d));
+        -(d - &ev.phis * coef)
     }
 
     fn apply_step(&self, vehicles: &[VehicleModel], step: &DVector<f64>) -> Vec<VehicleModel> {
