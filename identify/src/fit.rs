@@ -84,6 +84,9 @@ pub struct Problem<'a> {
     pub v_bounds: (f64, f64),
     /// Most LM iterations.
     pub max_iterations: usize,
+    /// Levenberg–Marquardt stops when an accepted step lowers the RSS by less than this
+    /// fraction of it.
+    pub rel_tolerance: f64,
 }
 
 /// A converged fit.
@@ -141,8 +144,8 @@ struct Eval {
     chol: nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>,
     rinv: DMatrix<f64>,
     rss: f64,
-    /// For each vehicle, each axle: (first column index, derivative columns).
-    axle_cols: Vec<Vec<(usize, Columns)>>,
+    /// For each vehicle, each axle: (first column index, passage time τ).
+    axle_cols: Vec<Vec<(usize, f64)>>,
 }
 
 impl Problem<'_> {
@@ -186,14 +189,17 @@ impl Problem<'_> {
         w
     }
 
-    fn axle_columns(&self, v: f64, tau: f64) -> Columns {
+    /// The model columns of one axle and, with `derivs`, their derivatives in τ and v (empty
+    /// otherwise: only the Jacobian needs them).
+    fn axle_columns(&self, v: f64, tau: f64, derivs: bool) -> Columns {
         let t_len = self.len();
         let np = self.load_order + 1;
         let n = self.rows();
         let nc = self.per_axle();
+        let nd = if derivs { n } else { 0 };
         let mut cols = vec![vec![0.0; n]; nc];
-        let mut dtau = vec![vec![0.0; n]; nc];
-        let mut dv = vec![vec![0.0; n]; nc];
+        let mut dtau = vec![vec![0.0; nd]; nc];
+        let mut dv = vec![vec![0.0; nd]; nc];
         for (g, group) in self.groups.iter().enumerate() {
             for (j, r) in group.iter().enumerate() {
                 let (a, b) = r.support();
@@ -201,10 +207,11 @@ impl Problem<'_> {
                 let tb = tau + (b - self.s_ref) / v;
                 let ia = (((ta - self.t0) * self.fs).floor().max(0.0)) as usize;
                 let ib = ((((tb - self.t0) * self.fs).ceil() + 1.0).max(0.0) as usize).min(t_len);
+                let mut hint = 0;
                 for idx in ia..ib {
                     let t = self.t0 + idx as f64 / self.fs;
                     let dt = t - tau;
-                    let (val, slope) = r.eval(self.s_ref + v * dt);
+                    let (val, slope) = r.eval_sweep(self.s_ref + v * dt, &mut hint);
                     if val == 0.0 && slope == 0.0 {
                         continue;
                     }
@@ -222,8 +229,10 @@ impl Problem<'_> {
                             let gval = val * b;
                             let gder = slope * b + val * db * scale; // d/ds
                             cols[c][row] = gval;
-                            dtau[c][row] = -gder * v;
-                            dv[c][row] = gder * dt;
+                            if derivs {
+                                dtau[c][row] = -gder * v;
+                                dv[c][row] = gder * dt;
+                            }
                         }
                         continue;
                     }
@@ -233,8 +242,10 @@ impl Problem<'_> {
                     for p in 0..np {
                         let c = g * np + p;
                         cols[c][row] = val * up;
-                        dtau[c][row] = -slope * v * up - val * p as f64 * upm1 / self.t_c;
-                        dv[c][row] = slope * dt * up;
+                        if derivs {
+                            dtau[c][row] = -slope * v * up - val * p as f64 * upm1 / self.t_c;
+                            dv[c][row] = slope * dt * up;
+                        }
                         upm1 = up;
                         up *= u;
                     }
@@ -243,7 +254,9 @@ impl Problem<'_> {
         }
         if let Some(lp) = self.lowpass {
             for c in cols.iter_mut().chain(dtau.iter_mut()).chain(dv.iter_mut()) {
-                filter_blocks(lp, c, t_len);
+                if !c.is_empty() {
+                    filter_blocks(lp, c, t_len);
+                }
             }
         }
         Columns { cols, dtau, dv }
@@ -256,51 +269,47 @@ impl Problem<'_> {
         if m == 0 || m >= n {
             return None;
         }
-        let mut phi = DMatrix::<f64>::zeros(n, m);
-        let mut col = 0;
+        let mut columns: Vec<Vec<f64>> = Vec::with_capacity(m);
         let mut axle_cols = Vec::new();
         for veh in vehicles {
             let mut per = Vec::new();
             for &tau in &veh.taus {
-                let c = self.axle_columns(veh.v, tau);
-                for (p, cv) in c.cols.iter().enumerate() {
-                    phi.set_column(col + p, &DVector::from_column_slice(cv));
-                }
-                per.push((col, c));
-                col += self.per_axle();
+                per.push((columns.len(), tau));
+                columns.extend(self.axle_columns(veh.v, tau, false).cols);
             }
             axle_cols.push(per);
         }
         for j in 0..self.signals.len() {
             for q in 0..self.baseline_terms {
+                let mut c = vec![0.0; n];
                 for idx in 0..t_len {
                     let x = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
-                    phi[(j * t_len + idx, col)] = x.powi(q as i32);
+                    c[j * t_len + idx] = x.powi(q as i32);
                 }
-                col += 1;
+                columns.push(c);
             }
         }
         let y = DVector::from_iterator(n, self.signals.iter().flatten().copied());
         // Columns that vanish on this crop (an interferer outside it) carry no information:
         // they are left out and their amplitudes are zero.
-        let norms: Vec<f64> = (0..m).map(|c| phi.column(c).norm()).collect();
+        let norms: Vec<f64> =
+            columns.iter().map(|c| c.iter().map(|x| x * x).sum::<f64>().sqrt()).collect();
         let nmax = norms.iter().fold(0.0, |a: f64, b| a.max(*b));
         let keep: Vec<usize> = (0..m).filter(|&c| norms[c] > 1e-12 * nmax).collect();
         let mk = keep.len();
         if mk == 0 || mk >= n {
             return None;
         }
-        let phik = DMatrix::from_fn(n, mk, |r, c| phi[(r, keep[c])]);
         // Normal equations with column scaling: Φ̃ = Φ·S (unit columns), G = Φ̃ᵀΦ̃ = L·Lᵀ.
         // Cheaper than a Householder QR of the tall Φ by a factor of ~4 and no explicit Q; the
         // columns are smooth, local responses, and a pivot below 1e-7 of the largest (a
         // condition number of Φ̃ above ~1e7) is refused as singular, as the QR refused 1e-9.
         let scale: Vec<f64> = keep.iter().map(|&c| 1.0 / norms[c]).collect();
-        let mut phis = phik;
-        for (c, sc) in scale.iter().enumerate() {
-            phis.column_mut(c).scale_mut(*sc);
+        let mut phis = DMatrix::<f64>::zeros(n, mk);
+        for (c, (&kc, sc)) in keep.iter().zip(&scale).enumerate() {
+            phis.column_mut(c).iter_mut().zip(&columns[kc]).for_each(|(d, x)| *d = x * sc);
         }
-        let gram = phis.tr_mul(&phis);
+        let gram = phis.transpose() * &phis;
         let chol = gram.cholesky()?;
         let l = chol.l();
         let dmax = (0..mk).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
@@ -337,7 +346,8 @@ impl Problem<'_> {
             }
             let kv = veh.speed_free.then_some(k);
             k += usize::from(veh.speed_free);
-            for (first, c) in per {
+            for &(first, tau) in per {
+                let c = self.axle_columns(veh.v, tau, true);
                 for p in 0..np {
                     let a = ev.alpha[first + p];
                     for row in 0..n {
@@ -400,7 +410,7 @@ impl Problem<'_> {
                             cur = cand;
                             ev = e;
                             lambda = (lambda / 3.0).max(1e-9);
-                            improved = rel > 1e-9;
+                            improved = rel > self.rel_tolerance;
                             break;
                         }
                         _ => lambda *= 4.0,

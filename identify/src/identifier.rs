@@ -559,6 +559,7 @@ impl Identifier {
             baseline_terms,
             v_bounds: (s.min_speed_mps, s.max_speed_mps),
             max_iterations: s.fit_max_iterations,
+            rel_tolerance: s.fit_rel_tolerance,
         };
         prob.fit(vehicles)
     }

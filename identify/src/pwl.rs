@@ -62,6 +62,27 @@ impl Pwl {
         (y0 + slope * (s - x0), slope)
     }
 
+    /// As [`Pwl::eval`] for increasing `s` in a loop: `hint` (start at 0) keeps the segment
+    /// of the last call, so a sweep costs O(1) per point instead of a binary search.
+    pub fn eval_sweep(&self, s: f64, hint: &mut usize) -> (f64, f64) {
+        let (a, b) = self.support();
+        if !(s >= a && s <= b) {
+            return (0.0, 0.0);
+        }
+        let last = self.knots.len() - 2;
+        if *hint > last || self.knots[*hint] > s {
+            *hint = self.segment(s);
+        }
+        while *hint < last && self.knots[*hint + 1] <= s {
+            *hint += 1;
+        }
+        let k = *hint;
+        let (x0, x1) = (self.knots[k], self.knots[k + 1]);
+        let (y0, y1) = (self.values[k], self.values[k + 1]);
+        let slope = (y1 - y0) / (x1 - x0);
+        (y0 + slope * (s - x0), slope)
+    }
+
     /// Largest absolute value.
     pub fn max_abs(&self) -> f64 {
         self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
@@ -90,6 +111,12 @@ mod tests {
         assert_eq!(t.eval(-1.0), (0.0, 0.0));
         assert_eq!(t.eval(3.5), (0.0, 0.0));
         let u = Pwl::new(vec![2.0, 4.0], vec![0.0, 0.0]).expect("valid");
+        let mut hint = 0;
+        for k in 0..=40 {
+            let x = -0.5 + 0.1 * k as f64;
+            assert_eq!(t.eval_sweep(x, &mut hint), t.eval(x), "at {x}");
+        }
+        assert_eq!(t.eval_sweep(0.5, &mut hint), t.eval(0.5), "after a step back");
         let c = Pwl::combine(&[(2.0, &t), (1.0, &u)]).expect("valid");
         assert_eq!(c.support(), (0.0, 4.0));
         assert!((c.eval(1.0).0 - 4.0).abs() < 1e-12);

@@ -90,6 +90,11 @@ pub struct IdentifySettings {
     pub nuisance_modes: usize,
     /// Most Levenberg–Marquardt iterations per fit.
     pub fit_max_iterations: usize,
+    /// Levenberg–Marquardt stops when an accepted step lowers the residual sum of squares by
+    /// less than this fraction of it. 1e-6 (default) moves the speeds by ~1e-4 relative against
+    /// 1e-9 and halves the identification time (`bwim eval --quick`: every summary figure
+    /// within 0.2 %).
+    pub fit_rel_tolerance: f64,
     /// Multiplier of the BIC penalty ln(N) per parameter in the choice of the number of axles.
     pub order_penalty: f64,
     /// An axle is kept only if its fitted load is at least this fraction of its vehicle's
@@ -157,6 +162,7 @@ impl Default for IdentifySettings {
             global_nuisance_modes: 1,
             nuisance_modes: 0,
             fit_max_iterations: 40,
+            fit_rel_tolerance: 1e-6,
             order_penalty: 1.0,
             min_relative_axle_load: 0.08,
             group_split_test: true,
@@ -252,6 +258,15 @@ impl IdentifySettings {
             && xs.iter().any(|x| !x.is_finite())
         {
             return Err(SiteError::invalid("identify.transfer_force_x_m", "must be finite"));
+        }
+        if !(self.fit_rel_tolerance.is_finite()
+            && self.fit_rel_tolerance > 0.0
+            && self.fit_rel_tolerance < 1.0)
+        {
+            return Err(SiteError::invalid(
+                "identify.fit_rel_tolerance",
+                format!("must lie in (0, 1), got {}", self.fit_rel_tolerance),
+            ));
         }
         if self.fit_max_iterations == 0 {
             return Err(SiteError::invalid("identify.fit_max_iterations", "must be positive"));
