@@ -1,0 +1,80 @@
+//! `bwim eval` end to end on the cases where the identification must be near exact: each of the
+//! paper's trucks at 10 m/s in the centre of lane 1 on a smooth road, no noise (the FE model's
+//! influence lines then describe the deck exactly and the dynamics are small).
+//!
+//! Bounds: speed and spacings within 0.5 %, GVW within 1 %, every axle position found, no
+//! phantom, lane 1. Measured (release, `bwim eval --quick`): speed ≤ 0.07 %, spacings ≤ 0.06 %,
+//! GVW ≤ 0.3 %; the triangle responses of Eq. 11 alone (`use_channel_influence_lines = false`)
+//! read these cases 0.7–1.7 % fast, so the bounds fail if the influence-line path is lost.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// Longest the evaluation may take before the test fails (debug build, 2 cores).
+const WATCHDOG: Duration = Duration::from_secs(600);
+
+struct TempDir(PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
+    let dir = TempDir(
+        std::env::temp_dir().join(format!("bwim-test-eval-lane-centre-{}", std::process::id())),
+    );
+    std::fs::create_dir_all(&dir.0).expect("create temp dir");
+    let json = dir.0.join("eval.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bwim"))
+        .args(["eval", "--trucks", "2-axle,3-axle,5-axle", "--speeds", "10", "--roads", "smooth"])
+        .args(["--loadings", "lane1-centre", "--noise", "0", "--no-two-trucks", "--seeds", "1"])
+        .arg("--json")
+        .arg(&json)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("run bwim eval");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait for bwim eval") {
+            break s;
+        }
+        if start.elapsed() > WATCHDOG {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("bwim eval did not finish within {WATCHDOG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "bwim eval failed: {status}");
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("read eval.json"))
+            .expect("eval.json is JSON");
+    let cases = report["case_results"].as_array().expect("case_results");
+    assert_eq!(cases.len(), 3, "one case per truck");
+    for case in cases {
+        let truck = &case["scenario"]["truck"];
+        assert_eq!(case["phantoms"], 0, "{truck}: phantom records");
+        let vehicles = case["vehicles"].as_array().expect("vehicles");
+        assert_eq!(vehicles.len(), 1, "{truck}: one true vehicle");
+        let v = &vehicles[0];
+        assert_eq!(v["found"], true, "{truck}: not found");
+        assert_eq!(v["lane_identified"], 1, "{truck}: lane");
+        assert_eq!(v["axle_count"], v["axle_count_true"], "{truck}: axle positions");
+        let speed = v["speed_err_pct"].as_f64().expect("speed error");
+        assert!(speed.abs() <= 0.5, "{truck}: speed error {speed:+.3} %");
+        let spacings = v["spacing_err_pct"].as_array().expect("spacing errors");
+        assert!(!spacings.is_empty(), "{truck}: no spacing scored");
+        for e in spacings {
+            let e = e.as_f64().expect("spacing error");
+            assert!(e.abs() <= 0.5, "{truck}: spacing error {e:+.3} %");
+        }
+        let gvw = v["gvw_err_pct"].as_f64().expect("GVW error");
+        assert!(gvw.abs() <= 1.0, "{truck}: GVW error {gvw:+.3} %");
+    }
+}
