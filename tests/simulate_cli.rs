@@ -43,8 +43,24 @@ fn simulate_writes_consistent_site_recordings_and_truth() {
     let site = bwim_site::load(&out.join("site.toml")).expect("site.toml loads with il.toml");
     assert_eq!(site.channels.len(), 10);
     assert_eq!(site.sample_rate_hz, 512.0);
-    // Per lane: the weighing sum and one line per weighing channel.
-    assert_eq!(site.weigh.influence_lines.len(), 2 * (1 + 4));
+    // Per lane: the weighing sum and one line per weighing or identification (VSSB) channel:
+    // the four midspan gauges plus girder 2's or 3's other three chain gauges.
+    assert_eq!(site.weigh.influence_lines.len(), 2 * (1 + 4 + 3));
+    for lane in &site.lanes {
+        assert!(
+            site.weigh.influence_lines.iter().any(|l| l.lane == lane.id && l.channel.is_none())
+        );
+        for ch in lane.weigh_channels.iter().chain(&lane.vssb_channels) {
+            assert!(
+                site.weigh
+                    .influence_lines
+                    .iter()
+                    .any(|l| l.lane == lane.id && l.channel.as_deref() == Some(ch.as_str())),
+                "lane {}: no line for {ch}",
+                lane.id
+            );
+        }
+    }
 
     let rec = MappedRecording::open(out.join("recording.bwim")).expect("native recording");
     assert_eq!(rec.channels(), 10);
