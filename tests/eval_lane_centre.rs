@@ -3,9 +3,10 @@
 //! influence lines then describe the deck exactly and the dynamics are small).
 //!
 //! Bounds: speed and spacings within 0.5 %, GVW within 1 %, every axle position found, no
-//! phantom, lane 1. Measured (release, `bwim eval --quick`): speed ≤ 0.07 %, spacings ≤ 0.06 %,
-//! GVW ≤ 0.3 %; the triangle responses of Eq. 11 alone (`use_channel_influence_lines = false`)
-//! read these cases 0.7–1.7 % fast, so the bounds fail if the influence-line path is lost.
+//! phantom, lane 1. Measured with the command below (release): speed ≤ 0.07 %, spacings
+//! ≤ 0.06 %, GVW ≤ 0.3 %; with the triangle responses of Eq. 11 alone (a site file with
+//! `use_channel_influence_lines = false`, `--site`) the same cases read 0.7–1.7 % fast, so the
+//! bounds fail if the influence-line path is lost.
 
 use std::path::PathBuf;
 use std::process::Command;

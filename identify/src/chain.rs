@@ -195,6 +195,14 @@ impl Chain {
         })
     }
 
+    /// Travel position (m) of bridge station `x` (m); the map is its own inverse.
+    fn travel(&self, x: f64) -> f64 {
+        match self.direction {
+            Direction::Positive => x,
+            Direction::Negative => self.bridge_len - x,
+        }
+    }
+
     /// Whether VSSB `k`'s centre carries a transfer force (its isolated strain reads it).
     pub fn vssb_has_transfer(&self, k: usize) -> bool {
         let so = self.vssbs[k].s_o;
@@ -209,32 +217,17 @@ impl Chain {
         const TRANSFER_DS_M: f64 = 0.1;
         let mut out = Vec::new();
         for (&sd, &span) in self.transfer_s.iter().zip(&self.transfer_span) {
-            let xd = match self.direction {
-                Direction::Positive => sd,
-                Direction::Negative => self.bridge_len - sd,
-            };
+            let xd = self.travel(sd);
             let n = ((span.1 - span.0) / TRANSFER_DS_M).ceil().max(2.0) as usize;
             let xs: Vec<f64> =
                 (0..=n).map(|i| span.0 + (span.1 - span.0) * i as f64 / n as f64).collect();
-            let mut pts: Vec<(f64, f64)> = xs
-                .iter()
-                .map(|&x| {
-                    let s = match self.direction {
-                        Direction::Positive => x,
-                        Direction::Negative => self.bridge_len - x,
-                    };
-                    (s, deflection_shape(x, xd, span))
-                })
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let pts: Vec<(f64, f64)> =
+                xs.iter().map(|&x| (self.travel(x), deflection_shape(x, xd, span))).collect();
             let group: Option<Vec<Pwl>> = responses
                 .iter()
                 .map(|r| {
                     let rd = r.eval(sd).0;
-                    Pwl::new(
-                        pts.iter().map(|p| p.0).collect(),
-                        pts.iter().map(|p| rd * p.1).collect(),
-                    )
+                    Pwl::from_points(pts.iter().map(|&(s, d)| (s, rd * d)).collect())
                 })
                 .collect();
             if let Some(g) = group
@@ -345,20 +338,18 @@ impl Chain {
                     return None;
                 }
                 // One zero ordinate beyond each end: the line is zero outside its table.
-                let mut pts: Vec<(f64, f64)> = (0..n + 2)
-                    .map(|k| {
-                        let x = il.x0_m + (k as f64 - 1.0) * il.dx_m;
-                        let y =
-                            if k == 0 || k == n + 1 { 0.0 } else { il.microstrain_per_kn[k - 1] };
-                        let s = match self.direction {
-                            Direction::Positive => x,
-                            Direction::Negative => self.bridge_len - x,
-                        };
-                        (s, y)
-                    })
-                    .collect();
-                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Pwl::new(pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect())
+                Pwl::from_points(
+                    (0..n + 2)
+                        .map(|k| {
+                            let x = il.x0_m + (k as f64 - 1.0) * il.dx_m;
+                            let inside = k > 0 && k <= n;
+                            (
+                                self.travel(x),
+                                if inside { il.microstrain_per_kn[k - 1] } else { 0.0 },
+                            )
+                        })
+                        .collect(),
+                )
             })
             .collect()
     }
@@ -445,19 +436,14 @@ impl Chain {
         }
         let mut responses = Vec::new();
         for w in &rows {
-            let mut pts: Vec<(f64, f64)> = nodes
+            let pts = nodes
                 .iter()
                 .enumerate()
                 .map(|(j, xn)| {
-                    let s = match self.direction {
-                        Direction::Positive => *xn,
-                        Direction::Negative => self.bridge_len - xn,
-                    };
-                    (s, w.iter().zip(&ils).map(|(wg, il)| wg * il[j]).sum())
+                    (self.travel(*xn), w.iter().zip(&ils).map(|(wg, il)| wg * il[j]).sum())
                 })
                 .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let r = Pwl::new(pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect())
+            let r = Pwl::from_points(pts)
                 .ok_or_else(|| IdentifyError::Site("bad influence line".into()))?;
             responses.push(r);
         }

@@ -11,8 +11,8 @@
 //! signal of the chain, as the load is), P_q are per-signal baseline polynomials. When a
 //! low-pass is given the model columns are filtered as the data were.
 //!
-//! The amplitudes α, β are linear: for given (v, τ) they are the least-squares solution (normal equations of the unit-scaled columns, Cholesky),
-//! and the cost is the projected residual ‖P⊥(v, τ) y‖². The nonlinear parameters of the
+//! The amplitudes α, β are linear: for given (v, τ) they are the least-squares solution
+//! (normal equations of the unit-scaled columns, Cholesky), and the cost is the projected residual ‖P⊥(v, τ) y‖². The nonlinear parameters of the
 //! vehicles marked free are found by Levenberg–Marquardt with Marquardt scaling on Kaufman's
 //! Jacobian J = −P⊥ (∂Φ/∂θ) α̂. Vehicles not free keep (v, τ) but their amplitudes are fitted
 //! (interferers: the other lane's axles seen on this chain). Standard errors come from
@@ -133,6 +133,13 @@ struct Columns {
     dtau: Vec<Vec<f64>>,
     /// Per axle, per p: ∂/∂v.
     dv: Vec<Vec<f64>>,
+}
+
+struct Fixed {
+    /// The signals stacked.
+    y: DVector<f64>,
+    /// Per-signal baseline polynomial columns.
+    baseline: Vec<Vec<f64>>,
 }
 
 struct Eval {
@@ -262,9 +269,26 @@ impl Problem<'_> {
         Columns { cols, dtau, dv }
     }
 
-    fn evaluate(&self, vehicles: &[VehicleModel]) -> Option<Eval> {
+    /// What does not change within a fit: the stacked data and the baseline columns.
+    fn fixed(&self) -> Fixed {
+        let (n, t_len) = (self.rows(), self.len());
+        let y = DVector::from_iterator(n, self.signals.iter().flatten().copied());
+        let mut baseline = Vec::new();
+        for j in 0..self.signals.len() {
+            for q in 0..self.baseline_terms {
+                let mut c = vec![0.0; n];
+                for idx in 0..t_len {
+                    let x = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
+                    c[j * t_len + idx] = x.powi(q as i32);
+                }
+                baseline.push(c);
+            }
+        }
+        Fixed { y, baseline }
+    }
+
+    fn evaluate(&self, vehicles: &[VehicleModel], fixed: &Fixed) -> Option<Eval> {
         let n = self.rows();
-        let t_len = self.len();
         let m = self.n_lin(vehicles);
         if m == 0 || m >= n {
             return None;
@@ -279,17 +303,9 @@ impl Problem<'_> {
             }
             axle_cols.push(per);
         }
-        for j in 0..self.signals.len() {
-            for q in 0..self.baseline_terms {
-                let mut c = vec![0.0; n];
-                for idx in 0..t_len {
-                    let x = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
-                    c[j * t_len + idx] = x.powi(q as i32);
-                }
-                columns.push(c);
-            }
-        }
-        let y = DVector::from_iterator(n, self.signals.iter().flatten().copied());
+        let mut columns: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+        columns.extend(fixed.baseline.iter().map(Vec::as_slice));
+        let y = &fixed.y;
         // Columns that vanish on this crop (an interferer outside it) carry no information:
         // they are left out and their amplitudes are zero.
         let norms: Vec<f64> =
@@ -307,7 +323,7 @@ impl Problem<'_> {
         let scale: Vec<f64> = keep.iter().map(|&c| 1.0 / norms[c]).collect();
         let mut phis = DMatrix::<f64>::zeros(n, mk);
         for (c, (&kc, sc)) in keep.iter().zip(&scale).enumerate() {
-            phis.column_mut(c).iter_mut().zip(&columns[kc]).for_each(|(d, x)| *d = x * sc);
+            phis.column_mut(c).iter_mut().zip(columns[kc]).for_each(|(d, x)| *d = x * sc);
         }
         let gram = phis.transpose() * &phis;
         let chol = gram.cholesky()?;
@@ -316,7 +332,7 @@ impl Problem<'_> {
         if !(dmax.is_finite() && dmax > 0.0) || (0..mk).any(|i| l[(i, i)].abs() < 1e-7 * dmax) {
             return None;
         }
-        let alpha_s = chol.solve(&phis.tr_mul(&y));
+        let alpha_s = chol.solve(&phis.tr_mul(y));
         // R = Lᵀ (Φ̃ = Q·R): R⁻¹ for the standard errors, rows scaled back to Φ's amplitudes.
         let rinv_s = l.transpose().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
         let mut alpha = DVector::<f64>::zeros(m);
@@ -325,7 +341,7 @@ impl Problem<'_> {
             alpha[kc] = alpha_s[c] * scale[c];
             rinv.set_row(kc, &(rinv_s.row(c) * scale[c]));
         }
-        let resid = &y - &phis * &alpha_s;
+        let resid = y - &phis * &alpha_s;
         let rss = resid.norm_squared();
         Some(Eval { alpha, resid, phis, chol, rinv, rss, axle_cols })
     }
@@ -384,7 +400,8 @@ impl Problem<'_> {
     /// Fits from the initial `vehicles`; `None` if the model is singular at the start.
     pub fn fit(&self, vehicles: &[VehicleModel]) -> Option<FitResult> {
         let mut cur = vehicles.to_vec();
-        let mut ev = self.evaluate(&cur)?;
+        let fixed = self.fixed();
+        let mut ev = self.evaluate(&cur, &fixed)?;
         let nt = Self::free_count(&cur);
         let mut lambda = 1e-3;
         let mut jtj = DMatrix::<f64>::zeros(nt, nt);
@@ -404,7 +421,7 @@ impl Problem<'_> {
                         continue;
                     };
                     let cand = self.apply_step(&cur, &step);
-                    match self.evaluate(&cand) {
+                    match self.evaluate(&cand, &fixed) {
                         Some(e) if e.rss < ev.rss => {
                             let rel = (ev.rss - e.rss) / ev.rss.max(1e-300);
                             cur = cand;

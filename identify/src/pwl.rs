@@ -28,6 +28,13 @@ impl Pwl {
         Some(Pwl { knots, values })
     }
 
+    /// Builds from `(knot, value)` points in any order (sorted here; see [`Pwl::new`]).
+    pub fn from_points(mut pts: Vec<(f64, f64)>) -> Option<Self> {
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (knots, values) = pts.into_iter().unzip();
+        Pwl::new(knots, values)
+    }
+
     /// Support `[first knot, last knot]` (m).
     pub fn support(&self) -> (f64, f64) {
         (self.knots[0], self.knots[self.knots.len() - 1])
@@ -55,7 +62,11 @@ impl Pwl {
         if !(s >= a && s <= b) {
             return (0.0, 0.0);
         }
-        let k = self.segment(s);
+        self.on_segment(self.segment(s), s)
+    }
+
+    /// Value and slope at `s` on segment `k`.
+    fn on_segment(&self, k: usize, s: f64) -> (f64, f64) {
         let (x0, x1) = (self.knots[k], self.knots[k + 1]);
         let (y0, y1) = (self.values[k], self.values[k + 1]);
         let slope = (y1 - y0) / (x1 - x0);
@@ -76,11 +87,7 @@ impl Pwl {
         while *hint < last && self.knots[*hint + 1] <= s {
             *hint += 1;
         }
-        let k = *hint;
-        let (x0, x1) = (self.knots[k], self.knots[k + 1]);
-        let (y0, y1) = (self.values[k], self.values[k + 1]);
-        let slope = (y1 - y0) / (x1 - x0);
-        (y0 + slope * (s - x0), slope)
+        self.on_segment(*hint, s)
     }
 
     /// Largest absolute value.

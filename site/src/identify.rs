@@ -92,8 +92,8 @@ pub struct IdentifySettings {
     pub fit_max_iterations: usize,
     /// Levenberg–Marquardt stops when an accepted step lowers the residual sum of squares by
     /// less than this fraction of it. 1e-6 (default) moves the speeds by ~1e-4 relative against
-    /// 1e-9 and halves the identification time (`bwim eval --quick`: every summary figure
-    /// within 0.2 %).
+    /// 1e-9 (`bwim eval --quick`: every summary figure within 0.2 %) and cuts the time per
+    /// event by about a quarter (`cargo run -p bwim-identify --release --example bench`).
     pub fit_rel_tolerance: f64,
     /// Multiplier of the BIC penalty ln(N) per parameter in the choice of the number of axles.
     pub order_penalty: f64,
