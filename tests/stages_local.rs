@@ -133,7 +133,7 @@ fn run_threads(
         let (bus, site, tx, settings) =
             (bus.clone(), site.clone(), ready_tx.clone(), settings.clone());
         std::thread::spawn(move || {
-            run_identify::<I>(&bus, &site, &settings, &mut || {
+            run_identify::<I>(&bus, &site, Default::default(), &settings, &mut || {
                 let _ = tx.send("identify");
             })
             .expect("identify stage")
@@ -142,7 +142,7 @@ fn run_threads(
     let filter = {
         let (bus, site, tx, settings) = (bus.clone(), site.clone(), ready_tx, settings.clone());
         std::thread::spawn(move || {
-            run_filter::<I>(&bus, &site, &settings, &mut || {
+            run_filter::<I>(&bus, &site, None, &settings, &mut || {
                 let _ = tx.send("filter");
             })
             .expect("filter stage")

@@ -256,6 +256,15 @@ where
             .map_err(|e| BusError::iox("update connections", self.name, e))
     }
 
+    /// Delivers the history to subscribers that appeared since the last send and wakes them
+    /// (a publisher that sends no more, e.g. after its end of stream, serving a restarted
+    /// reader). Errors are ignored: the reader then gets no history.
+    pub fn serve_history(&self) {
+        if self.update_connections().is_ok() {
+            let _ = self.notify();
+        }
+    }
+
     /// Wakes the listeners of the channel (done by every `send*`).
     pub fn notify(&self) -> Result<(), BusError> {
         self.notifier

@@ -86,9 +86,10 @@ impl Default for BusConfig {
                 overflow: bp(500),
             },
             // Events are rare (≤ a few per second) and large; weigh holds some while it waits
-            // for their axles.
+            // for their axles. The history (as deep as a reader's buffer) gives a reader
+            // restarted after a crash the events its predecessor had queued.
             event: Qos {
-                history_size: 2,
+                history_size: 16,
                 subscriber_buffer: 16,
                 subscriber_max_borrowed: 8,
                 max_publishers: 2,
@@ -97,7 +98,7 @@ impl Default for BusConfig {
                 overflow: bp(2000),
             },
             axles: Qos {
-                history_size: 8,
+                history_size: 64,
                 subscriber_buffer: 64,
                 subscriber_max_borrowed: 8,
                 max_publishers: 2,

@@ -38,7 +38,7 @@ pub use wire::axles::{AxleQuality, AxlesRecord, MAX_AXLES, axle_flags};
 pub use wire::event::{EventHeader, event_flags};
 pub use wire::raw::RawHeader;
 pub use wire::trace::{Stage, StageStamp, TRACE_STAGES, Trace};
-pub use wire::vehicle::{VehicleRecord, vehicle_flags};
+pub use wire::vehicle::{VehicleRecord, gap_reason, vehicle_flags};
 
 /// Re-export of iceoryx2, so stages use the exact version the contract was built with.
 pub use iceoryx2;

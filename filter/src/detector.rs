@@ -314,6 +314,17 @@ impl EventDetector {
         (&self.trig_idx, &self.trig_w)
     }
 
+    /// Numbers the next event `id` (the events after it `id + 1`, …): a restarted filter
+    /// stage continues the ids of the one before it.
+    pub fn set_next_id(&mut self, id: u64) {
+        self.next_id = id;
+    }
+
+    /// The id the next event will get.
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
     /// The sample index the next block must start at (None before the first block).
     pub fn next_sample(&self) -> Option<u64> {
         self.next

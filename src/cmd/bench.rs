@@ -150,6 +150,8 @@ fn plan(sc: &Scenario, args: &Args, in_process: bool, tag: &str) -> Result<Plan>
         watch_raw: false,
         raw_log: None,
         bin_dir: run::bin_dir()?,
+        // A benchmark measures a clean run: a crash fails it.
+        restart: None,
     })
 }
 

@@ -69,6 +69,7 @@ pub fn run_args(args: &Args) -> run::Args {
         raw_log: None,
         no_raw_log: true,
         range: args.range.clone(),
+        no_restart: false,
     }
 }
 

@@ -37,7 +37,7 @@ use bwim_bus::{AxlesRecord, BusConfig, EventHeader, RawHeader, VehicleRecord, ve
 use bwim_site::{InfluenceLineFile, Site};
 
 use crate::supervise::latency::LatencyStats;
-use crate::supervise::monitor::{Monitor, Seen};
+use crate::supervise::monitor::{EventSpan, Monitor, Seen, SharedProgress, Watch, with_progress};
 use crate::supervise::{self, ChildSpec, CpuTime, End, Outcome, Supervisor, cleanup};
 
 /// The stages, in pipeline order.
@@ -111,6 +111,9 @@ pub struct Args {
     /// With `--source rawlog DIR`: the part of the log to replay.
     #[command(flatten)]
     pub range: RawLogRange,
+    /// Do not restart a filter, identify or weigh stage that crashes (the run fails instead).
+    #[arg(long)]
+    pub no_restart: bool,
 }
 
 /// Which part of a raw log to replay (`bwim-replay --raw-log DIR` options, as given).
@@ -221,6 +224,8 @@ pub struct Plan {
     pub raw_log: Option<PathBuf>,
     /// Directory of the stage executables.
     pub bin_dir: PathBuf,
+    /// Restart crashed consumer stages (`None`: a crash fails the run).
+    pub restart: Option<supervise::Restart>,
 }
 
 /// What a run produced.
@@ -238,6 +243,12 @@ pub struct Report {
     pub killed: Vec<String>,
     /// iceoryx2 files removed after the run (`None`: live nodes remained, files kept).
     pub cleaned: Option<usize>,
+    /// Restarts per stage that crashed (stage, count).
+    pub restarts: Vec<(String, u32)>,
+    /// Events seen on **event** that got no record, gap record or `EVENT_DONE` marker on
+    /// **vehicle** (e.g. published while the weigh stage was down): written to the record
+    /// files as gap records (reason `NOT_WEIGHED`) at the end of the run.
+    pub not_weighed: Vec<EventSpan>,
 }
 
 /// Runs `bwim run`.
@@ -286,6 +297,7 @@ pub fn run(args: &Args) -> Result<()> {
         watch_raw: true,
         raw_log: raw_log.filter(|_| !args.in_process),
         bin_dir: bin_dir()?,
+        restart: (!args.no_restart).then(supervise::Restart::default),
     };
     let report = execute(&plan)?;
     let latency_file = args.latency.clone().unwrap_or_else(|| run_dir.join("latency.json"));
@@ -565,28 +577,129 @@ pub fn execute(plan: &Plan) -> Result<Report> {
         }
     }
     let mut sup = Supervisor::new(supervise::Settings::default())?;
-    let monitor = Monitor::start::<ipc::Service>(
-        config,
-        plan.keep_records,
-        plan.watch_raw,
-        is_end_marker,
-        sup.sender(),
-    )?;
-    let result = supervise_processes(plan, &mut sup);
+    // The books of event against vehicle need our weigher (an external one sends no
+    // EVENT_DONE markers).
+    let books = !plan.external.iter().any(|e| e == "weigh");
+    let watch =
+        Watch { keep_records: plan.keep_records, raw: plan.watch_raw || books, events: books };
+    let monitor = Monitor::start::<ipc::Service>(config, watch, is_end_marker, sup.sender())?;
+    let result = supervise_processes(plan, &mut sup, monitor.progress());
     let killed = sup.shutdown();
-    let seen = monitor.finish()?;
-    let cpu = sup
-        .children()
-        .iter()
-        .filter_map(|c| c.exit.map(|e| (c.spec.stage.clone(), e.cpu)))
-        .collect();
+    let progress = monitor.progress();
+    let mut seen = monitor.finish()?;
+    let cpu = sup.cpu_times();
+    let restarts = sup.restart_counts();
     drop(sup);
     let cleaned = cleanup::after_run(config);
     let (outcome, wall) = result?;
-    Ok(Report { outcome, seen, cpu, wall, killed, cleaned })
+    let not_weighed =
+        if books { with_progress(&progress, |p| p.unaccounted()) } else { Vec::new() };
+    report_not_weighed(plan, &not_weighed, &mut seen)?;
+    Ok(Report { outcome, seen, cpu, wall, killed, cleaned, restarts, not_weighed })
 }
 
-fn supervise_processes(plan: &Plan, sup: &mut Supervisor) -> Result<(Outcome, Duration)> {
+/// Writes a gap record (reason `NOT_WEIGHED`) for each of `spans` to the record files and
+/// adds it to the records seen.
+fn report_not_weighed(plan: &Plan, spans: &[EventSpan], seen: &mut Seen) -> Result<()> {
+    if spans.is_empty() {
+        return Ok(());
+    }
+    eprintln!(
+        "bwim run: {} event(s) got no record (not weighed): written as gap records",
+        spans.len()
+    );
+    let mut sinks = bwim_stages::sinks::open_sinks(&plan.records, &plan.site.name)
+        .context("opening the record files for the gap records")?;
+    for e in spans {
+        let (w, rec) = bwim_stages::convert::gap_records(
+            e.event_id,
+            e.first_sample,
+            e.samples,
+            e.sample_rate_hz,
+            e.wall_ns,
+            bwim_bus::gap_reason::NOT_WEIGHED,
+        );
+        for sink in &mut sinks {
+            sink.write(&rec).with_context(|| format!("gap record of event {}", e.event_id))?;
+        }
+        seen.gap_records += 1;
+        if plan.keep_records {
+            seen.records.push(w);
+        }
+    }
+    for sink in &mut sinks {
+        sink.finish().context("closing the record files")?;
+    }
+    Ok(())
+}
+
+/// The restart hook of `bwim run`: removes the dead node's iceoryx2 resources, then gives the
+/// stage's own command line plus what it needs to take over (see `bus/CONTRACT.md`, "Gaps").
+fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook {
+    let config = plan.bus.clone();
+    let base: Vec<ChildSpec> =
+        ["filter", "identify", "weigh"].iter().map(|s| consumer_spec(plan, s)).collect();
+    Box::new(move |crashed: &ChildSpec| {
+        let (removed, failed) = cleanup::dead_nodes(&config);
+        if failed > 0 {
+            eprintln!("bwim run: {failed} dead node(s) could not be cleaned ({removed} were)");
+        }
+        let mut spec =
+            base.iter().find(|b| b.stage == crashed.stage).cloned().unwrap_or(crashed.clone());
+        let p = with_progress(&progress, |p| p.clone_marks());
+        let (first_id, mut after_sample) = p.filter_resume();
+        if p.event_ended
+            && let Some(end) = p.raw_ended_at
+        {
+            // The filter had searched the whole stream and sent its end.
+            after_sample = after_sample.max(end);
+        }
+        let mut push = |a: &str, v: Option<u64>| {
+            spec.args.push(a.into());
+            if let Some(v) = v {
+                spec.args.push(v.to_string().into());
+            }
+        };
+        match crashed.stage.as_str() {
+            "filter" => {
+                // Never reuse an id the weigher has seen, even if the monitor missed its event.
+                let id = first_id.max(p.last_outcome.map_or(0, |o| o + 1));
+                push("--first-event-id", Some(id));
+                push("--resume-after-sample", Some(after_sample));
+                if let Some(end) = p.raw_ended_at {
+                    push("--input-ended-at", Some(end));
+                }
+            }
+            "identify" => {
+                if let Some(n) = p.last_identified {
+                    push("--skip-through-event", Some(n));
+                }
+                if p.event_ended {
+                    push("--input-ended", None);
+                }
+            }
+            "weigh" => {
+                if let Some(n) = p.last_outcome {
+                    push("--skip-through-event", Some(n));
+                }
+                if p.event_ended {
+                    push("--event-ended", None);
+                }
+                if p.axles_ended {
+                    push("--axles-ended", None);
+                }
+            }
+            _ => {}
+        }
+        spec
+    })
+}
+
+fn supervise_processes(
+    plan: &Plan,
+    sup: &mut Supervisor,
+    progress: SharedProgress,
+) -> Result<(Outcome, Duration)> {
     let external = |s: &str| plan.external.iter().any(|e| e == s);
     let consumers: Vec<ChildSpec> = ["weigh", "identify", "filter"]
         .iter()
@@ -594,6 +707,10 @@ fn supervise_processes(plan: &Plan, sup: &mut Supervisor) -> Result<(Outcome, Du
         .map(|s| consumer_spec(plan, s))
         .collect();
     let ids = sup.start(consumers.clone())?;
+    if let Some(policy) = plan.restart {
+        let stages: Vec<&str> = consumers.iter().map(|c| c.stage.as_str()).collect();
+        sup.restart_on_crash(&stages, policy, respawn_hook(plan, progress));
+    }
     let weigh_idx = consumers.iter().position(|c| c.stage == "weigh").map(|i| ids[i]);
     let others: Vec<&str> =
         ["weigh", "identify", "filter"].into_iter().filter(|s| external(s)).collect();
@@ -719,6 +836,17 @@ fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
     }
     if !r.killed.is_empty() {
         println!("killed after the stop timeout: {}", r.killed.join(", "));
+    }
+    if !r.restarts.is_empty() {
+        let parts: Vec<String> = r.restarts.iter().map(|(n, k)| format!("{n} {k}")).collect();
+        println!("stages restarted after a crash: {}", parts.join(", "));
+    }
+    if s.gap_records > 0 {
+        println!(
+            "gaps: {} gap record(s) (spans or events not weighed: vehicles may be missing there; {} found at the end)",
+            s.gap_records,
+            r.not_weighed.len()
+        );
     }
     if r.cleaned.is_none() {
         println!("iceoryx2 files of prefix {} kept: live nodes remain", plan.bus.prefix);

@@ -345,6 +345,7 @@ mod tests {
             vssb_speed_rms_rel: 0.0,
             fit_residual_rel: 0.0,
             flags: Vec::new(),
+            gap_end_s: None,
         }
     }
 

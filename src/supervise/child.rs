@@ -127,6 +127,8 @@ pub struct Running {
     pub ready: bool,
     /// Set once reaped.
     pub exit: Option<ExitInfo>,
+    /// When it was started.
+    pub started: Instant,
     /// Kept so its pipes live as long as the child (never waited on through std: see
     /// [`Running::try_reap`]).
     _child: std::process::Child,
@@ -167,7 +169,7 @@ impl Running {
             .name(format!("bwim-out-{stage}"))
             .spawn(move || read_stdout(stdout, &stage, index, &tx))
             .context("starting a stdout reader thread")?;
-        Ok(Running { spec, pid, ready: false, exit: None, _child: child })
+        Ok(Running { spec, pid, ready: false, exit: None, started: Instant::now(), _child: child })
     }
 
     /// Still running (not reaped).

@@ -14,6 +14,10 @@
 //! 5. [`cleanup`] removes the iceoryx2 resources of the run's prefix (dead nodes through
 //!    iceoryx2, then any file left in /dev/shm and /tmp/iceoryx2 once no live node remains).
 //!
+//! With [`Supervisor::restart_on_crash`], a consumer stage that dies (SIGKILL, panic, abort)
+//! while the run goes on is started again with back-off ([`restart`]); the other stages keep
+//! running (their ports never block on a dead peer: sends time out, waits are on events).
+//!
 //! [`latency`] turns the traces of the vehicle records into the latency table, [`monitor`]
 //! subscribes to **vehicle** to count records and collect those traces for any weigher
 //! (ours or an external one).
@@ -22,6 +26,7 @@ pub mod child;
 pub mod cleanup;
 pub mod latency;
 pub mod monitor;
+pub mod restart;
 pub mod signals;
 pub mod threads;
 
@@ -30,7 +35,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
 
-pub use child::{ChildSpec, CpuTime, Running};
+pub use child::{ChildSpec, CpuTime, ExitInfo, Running};
+pub use restart::Restart;
 pub use signals::Signal;
 
 /// What wakes the supervisor.
@@ -135,12 +141,31 @@ pub enum Outcome {
     Failed(String),
 }
 
+/// Makes the spec of a restart from the spec of the child that crashed (e.g. adds the
+/// arguments that let it take over), after whatever clean-up it needs.
+pub type RespawnHook = Box<dyn FnMut(&ChildSpec) -> ChildSpec>;
+
+/// What the supervisor restarts and how.
+struct Restarts {
+    policy: Restart,
+    stages: Vec<String>,
+    hook: RespawnHook,
+}
+
 /// The supervisor: children, their messages and the stop request.
 pub struct Supervisor {
     settings: Settings,
     tx: Sender<Wake>,
     rx: Receiver<Wake>,
     children: Vec<Running>,
+    /// Per child index: its back-off and the ends of its earlier incarnations.
+    backoff: Vec<restart::BackOff>,
+    past: Vec<Vec<ExitInfo>>,
+    restarts: Option<Restarts>,
+    /// A restart gave up, or failed to start: why.
+    restart_failure: Option<String>,
+    /// Shutting down: nothing is restarted.
+    stopping: bool,
     threads_done: Vec<(usize, std::result::Result<CpuTime, String>)>,
     stop: Option<i32>,
     stream_ended: Option<String>,
@@ -165,6 +190,11 @@ impl Supervisor {
             tx,
             rx,
             children: Vec::new(),
+            backoff: Vec::new(),
+            past: Vec::new(),
+            restarts: None,
+            restart_failure: None,
+            stopping: false,
             threads_done: Vec::new(),
             // A signal that arrived before this supervisor existed still stops it.
             stop: signals::stop_received(),
@@ -177,9 +207,114 @@ impl Supervisor {
         self.tx.clone()
     }
 
-    /// The children started so far.
+    /// The children started so far (a restarted one: its latest incarnation).
+    #[cfg(test)]
     pub fn children(&self) -> &[Running] {
         &self.children
+    }
+
+    /// Restarts the children of `stages` when they crash, as `policy` says; `hook` makes each
+    /// restart's spec.
+    pub fn restart_on_crash(&mut self, stages: &[&str], policy: Restart, hook: RespawnHook) {
+        let stages = stages.iter().map(|s| (*s).to_string()).collect();
+        self.restarts = Some(Restarts { policy, stages, hook });
+    }
+
+    /// Restarts so far, per stage that had any (stage, count).
+    pub fn restart_counts(&self) -> Vec<(String, u32)> {
+        self.children
+            .iter()
+            .zip(&self.backoff)
+            .filter(|(_, b)| b.restarts > 0)
+            .map(|(c, b)| (c.spec.stage.clone(), b.restarts))
+            .collect()
+    }
+
+    /// CPU time per child, all its incarnations together (children that have ended).
+    pub fn cpu_times(&self) -> Vec<(String, CpuTime)> {
+        self.children
+            .iter()
+            .zip(&self.past)
+            .filter_map(|(c, past)| {
+                let mut t = c.exit.map(|e| e.cpu)?;
+                for e in past {
+                    t.user_s += e.cpu.user_s;
+                    t.system_s += e.cpu.system_s;
+                }
+                Some((c.spec.stage.clone(), t))
+            })
+            .collect()
+    }
+
+    /// Whether child `i` is restartable and crashed (ended other than with exit 0).
+    fn crashed(&self, i: usize) -> bool {
+        let c = &self.children[i];
+        !self.stopping
+            && self.stop.is_none()
+            && c.exit.is_some_and(|e| !e.success())
+            && self.restarts.as_ref().is_some_and(|r| r.stages.contains(&c.spec.stage))
+    }
+
+    /// Schedules the restart of every newly crashed child and starts those that are due.
+    fn restart_crashed(&mut self) {
+        let now = Instant::now();
+        for i in 0..self.children.len() {
+            if !self.crashed(i) || self.restart_failure.is_some() {
+                continue;
+            }
+            let Some(policy) = self.restarts.as_ref().map(|r| r.policy) else { return };
+            let (c, b) = (&self.children[i], &mut self.backoff[i]);
+            let Some(exit) = c.exit else { continue };
+            if b.due.is_none() {
+                match b.crashed(&policy, c.started, exit.at) {
+                    Some(d) => eprintln!(
+                        "bwim: {} {} (pid {}); restarting it in {:.1} s",
+                        c.spec.stage,
+                        exit.describe(),
+                        c.pid,
+                        d.as_secs_f64()
+                    ),
+                    None => {
+                        self.restart_failure = Some(format!(
+                            "{} crashed {} times in a row ({}); not restarted again",
+                            c.spec.stage,
+                            b.consecutive,
+                            exit.describe()
+                        ));
+                        return;
+                    }
+                }
+            }
+            if b.due.is_some_and(|t| t <= now) {
+                b.due = None;
+                b.restarts += 1;
+                let Some(r) = self.restarts.as_mut() else { return };
+                let spec = (r.hook)(&self.children[i].spec);
+                match Running::spawn(spec, i, self.tx.clone()) {
+                    Ok(new) => {
+                        let old = std::mem::replace(&mut self.children[i], new);
+                        if let Some(e) = old.exit {
+                            self.past[i].push(e);
+                        }
+                        eprintln!(
+                            "bwim: {} restarted (pid {}, restart {})",
+                            self.children[i].spec.stage,
+                            self.children[i].pid,
+                            self.backoff[i].restarts
+                        );
+                    }
+                    Err(e) => {
+                        self.restart_failure = Some(format!("restarting a stage: {e:#}"));
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The earliest pending restart.
+    fn next_restart(&self) -> Option<Instant> {
+        self.backoff.iter().filter_map(|b| b.due).min()
     }
 
     /// The signal that asked us to stop, if any.
@@ -226,6 +361,10 @@ impl Supervisor {
     /// Blocks for the next message until `until` (or a tick), then handles it and everything
     /// else pending.
     fn pump(&mut self, until: Option<Instant>) {
+        let until = match (until, self.next_restart()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
         let timeout = until
             .map_or(self.settings.tick, |t| t.saturating_duration_since(Instant::now()))
             .min(self.settings.tick);
@@ -239,6 +378,7 @@ impl Supervisor {
         for c in &mut self.children {
             c.try_reap();
         }
+        self.restart_crashed();
     }
 
     /// A failed child, described.
@@ -246,8 +386,14 @@ impl Supervisor {
         if let Some((i, Err(e))) = self.threads_done.iter().find(|t| t.1.is_err()) {
             return Some(format!("stage thread {i} failed: {e}"));
         }
-        self.children.iter().find_map(|c| {
+        if let Some(f) = &self.restart_failure {
+            return Some(f.clone());
+        }
+        self.children.iter().enumerate().find_map(|(i, c)| {
             let e = c.exit?;
+            if self.crashed(i) {
+                return None; // restarted (or about to be)
+            }
             // Exit 0 is never a failure (a short stream may end before its READY was read).
             if e.success() {
                 None
@@ -266,6 +412,8 @@ impl Supervisor {
         for spec in specs {
             let i = self.children.len();
             self.children.push(Running::spawn(spec, i, self.tx.clone())?);
+            self.backoff.push(restart::BackOff::default());
+            self.past.push(Vec::new());
             started.push(i);
         }
         let deadline = Instant::now() + self.settings.ready_timeout;
@@ -395,6 +543,10 @@ impl Supervisor {
     /// Stops every child still running: SIGTERM, then SIGKILL after
     /// [`Settings::stop_timeout`]; reaps them all. Returns the stages that had to be killed.
     pub fn shutdown(&mut self) -> Vec<String> {
+        self.stopping = true;
+        for b in &mut self.backoff {
+            b.due = None;
+        }
         self.signal(&[], libc::SIGTERM);
         if self.wait_exit(self.settings.stop_timeout) {
             return Vec::new();
@@ -481,6 +633,74 @@ mod tests {
         }
         s.shutdown();
         assert!(s.children().iter().all(|c| !c.alive()));
+    }
+
+    fn fast_restarts() -> Restart {
+        Restart {
+            first_delay: Duration::from_millis(50),
+            max_delay: Duration::from_millis(200),
+            healthy_after: Duration::from_secs(30),
+            max_consecutive: 3,
+        }
+    }
+
+    #[test]
+    fn a_crashed_stage_is_restarted_with_the_hook_spec_and_the_run_goes_on() {
+        let mut s = Supervisor::new(quick()).unwrap();
+        // The first incarnation SIGKILLs itself; the restart (given `again` by the hook)
+        // finishes normally.
+        let ids = s
+            .start(vec![
+                sh("weigh", "echo READY weigh; sleep 0.1; kill -9 $$"),
+                sh("identify", "echo READY identify; exec sleep 30"),
+            ])
+            .unwrap();
+        let hook: RespawnHook = Box::new(|spec: &ChildSpec| {
+            assert_eq!(spec.stage, "weigh");
+            sh("weigh", "echo READY weigh; sleep 0.1; exit 0")
+        });
+        s.restart_on_crash(&["weigh"], fast_restarts(), hook);
+        let t0 = Instant::now();
+        assert_eq!(s.wait(End::Child(ids[0]), None), Outcome::Finished);
+        assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
+        assert_eq!(s.restart_counts(), vec![("weigh".to_string(), 1)]);
+        assert!(s.children()[1].alive(), "the other stage kept running");
+        s.shutdown();
+        assert_eq!(s.cpu_times().len(), 2);
+    }
+
+    #[test]
+    fn a_stage_that_crashes_every_time_is_given_up() {
+        let mut s = Supervisor::new(quick()).unwrap();
+        let ids = s.start(vec![sh("filter", "echo READY filter; sleep 0.2; exit 7")]).unwrap();
+        let hook: RespawnHook = Box::new(|spec: &ChildSpec| spec.clone());
+        s.restart_on_crash(&["filter"], fast_restarts(), hook);
+        match s.wait(End::Child(ids[0]), Some(Instant::now() + Duration::from_secs(20))) {
+            Outcome::Failed(m) => {
+                assert!(m.contains("filter crashed 3 times in a row"), "{m}");
+                assert!(m.contains("exit code 7"), "{m}");
+            }
+            other => panic!("expected a failure, got {other:?}"),
+        }
+        assert_eq!(s.restart_counts(), vec![("filter".to_string(), 3)]);
+    }
+
+    #[test]
+    fn a_stage_not_named_restartable_still_fails_the_run() {
+        let mut s = Supervisor::new(quick()).unwrap();
+        let ids = s
+            .start(vec![
+                sh("weigh", "echo READY weigh; exec sleep 30"),
+                sh("acquire", "echo READY acquire; sleep 0.1; kill -9 $$"),
+            ])
+            .unwrap();
+        let hook: RespawnHook = Box::new(|spec: &ChildSpec| spec.clone());
+        s.restart_on_crash(&["weigh"], fast_restarts(), hook);
+        match s.wait(End::Child(ids[0]), None) {
+            Outcome::Failed(m) => assert!(m.contains("acquire") && m.contains("SIGKILL"), "{m}"),
+            other => panic!("expected a failure, got {other:?}"),
+        }
+        s.shutdown();
     }
 
     #[test]

@@ -7,11 +7,17 @@
 //! termination request. It notices the end of an external weigher's stream: once a publisher
 //! was seen on **vehicle** and none is left, or a record carries the end-of-stream flag, it
 //! sends [`Wake::StreamEnded`].
+//!
+//! With `watch_events` it also keeps the books of the run (see `bus/CONTRACT.md`, "Gaps"):
+//! every header on **event** (ids, windows) and every outcome on **vehicle** (a vehicle record,
+//! a `GAP` record or an `EVENT_DONE` marker), in a shared [`Progress`]: where a restarted stage
+//! takes over, and, at the end, the events that got no outcome ([`Progress::unaccounted`]).
 
 use std::cell::RefCell;
-use std::sync::Arc;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -20,7 +26,8 @@ use bwim_bus::iceoryx2::prelude::{PortFactory, ServiceName, ZeroCopySend};
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::services::VEHICLE_SERVICE;
 use bwim_bus::{
-    BusConfig, Flow, RawHeader, StageSettings, VehicleRecord, on_sample, run_stage, services,
+    AxlesRecord, BusConfig, EventHeader, Flow, RawHeader, StageSettings, VehicleRecord, axle_flags,
+    event_flags, on_sample, run_stage, services, vehicle_flags,
 };
 
 use super::Wake;
@@ -47,12 +54,128 @@ pub struct Seen {
     pub raw_rate_hz: f64,
     /// `weigh.out_ns` of the last vehicle record (0 if none).
     pub last_vehicle_ns: u64,
+    /// `GAP` records seen on **vehicle** (kept in [`Seen::records`] too, if records are kept).
+    pub gap_records: u64,
+    /// `EVENT_DONE` markers seen.
+    pub events_done: u64,
+}
+
+/// One event window as announced on **event**.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EventSpan {
+    /// Event id.
+    pub event_id: u64,
+    /// Stream index of its first sample.
+    pub first_sample: u64,
+    /// Samples in it.
+    pub samples: u64,
+    /// Sample rate (Hz).
+    pub sample_rate_hz: f64,
+    /// Wall-clock time of its first sample (ns since the Unix epoch; 0 = unknown).
+    pub wall_ns: u64,
+}
+
+/// The books of a run, shared between the monitor thread and the supervisor.
+#[derive(Debug, Clone, Default)]
+pub struct Progress {
+    /// The event with the highest id seen on **event** (a `GAP` header included).
+    pub last_event: Option<EventSpan>,
+    /// Stream index of the first raw sample seen (with `watch_raw`).
+    pub first_raw_sample: Option<u64>,
+    /// Highest event id with an outcome on **vehicle**.
+    pub last_outcome: Option<u64>,
+    /// The end of stream seen on **raw**: one past the last sample.
+    pub raw_ended_at: Option<u64>,
+    /// The end of stream was seen on **event**.
+    pub event_ended: bool,
+    /// The end of stream was seen on **axles**.
+    pub axles_ended: bool,
+    /// Highest event id whose last axles record (`LAST_OF_EVENT`) was seen on **axles**.
+    pub last_identified: Option<u64>,
+    /// Events seen on **event** with no outcome yet.
+    open: BTreeMap<u64, EventSpan>,
+    /// Outcomes whose event header has not been seen (yet).
+    early: BTreeSet<u64>,
+}
+
+impl Progress {
+    fn event(&mut self, h: &EventHeader) {
+        let span = EventSpan {
+            event_id: h.event_id,
+            first_sample: h.first_sample,
+            samples: u64::from(h.samples),
+            sample_rate_hz: h.sample_rate_hz,
+            wall_ns: h.first_sample_wall_ns,
+        };
+        if self.last_event.is_none_or(|e| e.event_id < h.event_id) {
+            self.last_event = Some(span);
+        }
+        if !self.early.remove(&h.event_id) {
+            self.open.insert(h.event_id, span);
+        }
+    }
+
+    fn outcome(&mut self, event_id: u64) {
+        self.last_outcome = Some(self.last_outcome.map_or(event_id, |l| l.max(event_id)));
+        if self.open.remove(&event_id).is_none() {
+            self.early.insert(event_id);
+        }
+    }
+
+    /// The marks of the books without the per-event sets (what a restart needs).
+    pub fn clone_marks(&self) -> Progress {
+        Progress {
+            last_event: self.last_event,
+            first_raw_sample: self.first_raw_sample,
+            last_outcome: self.last_outcome,
+            raw_ended_at: self.raw_ended_at,
+            event_ended: self.event_ended,
+            axles_ended: self.axles_ended,
+            last_identified: self.last_identified,
+            open: BTreeMap::new(),
+            early: BTreeSet::new(),
+        }
+    }
+
+    /// Events seen on **event** that have no outcome on **vehicle**, oldest first.
+    pub fn unaccounted(&self) -> Vec<EventSpan> {
+        self.open.values().copied().collect()
+    }
+
+    /// Where a restarted filter stage takes over: the next event id and the sample up to
+    /// which the stream was searched (the end of the last event, else the first raw sample).
+    pub fn filter_resume(&self) -> (u64, u64) {
+        match self.last_event {
+            Some(e) => (e.event_id + 1, e.first_sample + e.samples),
+            None => (0, self.first_raw_sample.unwrap_or(0)),
+        }
+    }
+}
+
+/// [`Progress`] behind a lock.
+pub type SharedProgress = Arc<Mutex<Progress>>;
+
+/// Runs `f` on the progress (a poisoned lock still holds valid books).
+pub fn with_progress<T>(p: &SharedProgress, f: impl FnOnce(&mut Progress) -> T) -> T {
+    f(&mut p.lock().unwrap_or_else(PoisonError::into_inner))
 }
 
 /// A running monitor.
 pub struct Monitor {
     stop: Arc<AtomicBool>,
     handle: JoinHandle<Result<Seen>>,
+    progress: SharedProgress,
+}
+
+/// What the monitor watches besides **vehicle**.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Watch {
+    /// Keep the vehicle records.
+    pub keep_records: bool,
+    /// Count the raw blocks and samples.
+    pub raw: bool,
+    /// Keep the books of **event** against **vehicle** ([`Progress`]).
+    pub events: bool,
 }
 
 /// Whether a vehicle record is an end-of-stream marker rather than a vehicle.
@@ -63,8 +186,7 @@ impl Monitor {
     /// record published afterwards is missed).
     pub fn start<S: Service + 'static>(
         config: &BusConfig,
-        keep_records: bool,
-        watch_raw: bool,
+        watch: Watch,
         end_marker: EndMarker,
         tx: Sender<Wake>,
     ) -> Result<Self>
@@ -76,19 +198,24 @@ impl Monitor {
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let config = config.clone();
         let flag = stop.clone();
+        let progress = SharedProgress::default();
+        let books = progress.clone();
         let handle = std::thread::Builder::new()
             .name("bwim-monitor".into())
-            .spawn(move || {
-                run::<S>(&config, keep_records, watch_raw, end_marker, &flag, &tx, &ready_tx)
-            })
+            .spawn(move || run::<S>(&config, watch, end_marker, &flag, &books, &tx, &ready_tx))
             .context("starting the vehicle monitor thread")?;
         match ready_rx.recv_timeout(Duration::from_secs(30)) {
-            Ok(()) => Ok(Monitor { stop, handle }),
+            Ok(()) => Ok(Monitor { stop, handle, progress }),
             Err(_) => match handle.join() {
                 Ok(Err(e)) => Err(e.context("vehicle monitor")),
                 _ => Err(anyhow!("the vehicle monitor did not start")),
             },
         }
+    }
+
+    /// The books of the run so far (with [`Watch::events`]).
+    pub fn progress(&self) -> SharedProgress {
+        self.progress.clone()
     }
 
     /// Stops the monitor (after it drained what is pending) and returns what it saw.
@@ -107,10 +234,10 @@ fn count_publishers<S: Service>(node: &bwim_bus::iceoryx2::node::Node<S>) -> Opt
 #[allow(clippy::too_many_arguments)]
 fn run<S: Service>(
     config: &BusConfig,
-    keep: bool,
-    watch_raw: bool,
+    watch: Watch,
     end_marker: EndMarker,
     stop: &Arc<AtomicBool>,
+    books: &SharedProgress,
     tx: &Sender<Wake>,
     ready: &Sender<()>,
 ) -> Result<Seen>
@@ -123,14 +250,39 @@ where
     let channel = services::vehicle(&node, config).context("opening vehicle")?;
     let sub = channel.subscriber().context("vehicle subscriber")?;
     sub.update_connections().context("vehicle subscriber")?;
+    let keep = watch.keep_records;
     let raw_channel =
-        if watch_raw { Some(services::raw(&node, config).context("opening raw")?) } else { None };
+        if watch.raw { Some(services::raw(&node, config).context("opening raw")?) } else { None };
     let raw_sub = match &raw_channel {
         Some(c) => Some(c.subscriber().context("raw subscriber")?),
         None => None,
     };
     if let Some(r) = &raw_sub {
         r.update_connections().context("raw subscriber")?;
+    }
+    let event_channel = if watch.events {
+        Some(services::event(&node, config).context("opening event")?)
+    } else {
+        None
+    };
+    let axles_channel = if watch.events {
+        Some(services::axles(&node, config).context("opening axles")?)
+    } else {
+        None
+    };
+    let axles_sub = match &axles_channel {
+        Some(c) => Some(c.subscriber().context("axles subscriber")?),
+        None => None,
+    };
+    if let Some(a) = &axles_sub {
+        a.update_connections().context("axles subscriber")?;
+    }
+    let event_sub = match &event_channel {
+        Some(c) => Some(c.subscriber().context("event subscriber")?),
+        None => None,
+    };
+    if let Some(e) = &event_sub {
+        e.update_connections().context("event subscriber")?;
     }
     let _ = ready.send(());
 
@@ -148,7 +300,21 @@ where
             end("end of stream on vehicle");
             return;
         }
+        if watch.events {
+            with_progress(books, |p| p.outcome(r.event_id));
+        }
         let mut s = seen.borrow_mut();
+        if r.flags & vehicle_flags::EVENT_DONE != 0 {
+            s.events_done += 1;
+            return;
+        }
+        if r.flags & vehicle_flags::GAP != 0 {
+            s.gap_records += 1;
+            if keep {
+                s.records.push(*r);
+            }
+            return;
+        }
         s.vehicles += 1;
         s.last_vehicle_ns = s.last_vehicle_ns.max(r.trace.get(bwim_bus::Stage::Weigh).out_ns);
         s.latency.add(&r.trace);
@@ -169,9 +335,36 @@ where
         check_publishers();
         Flow::Continue
     });
+    let take_event = |h: &EventHeader| {
+        with_progress(books, |p| {
+            if h.flags & event_flags::END_OF_STREAM == 0 {
+                p.event(h);
+            } else {
+                p.event_ended = true;
+            }
+        });
+    };
+    let take_axles = |a: &AxlesRecord| {
+        if a.flags & axle_flags::END_OF_STREAM != 0 {
+            with_progress(books, |p| p.axles_ended = true);
+        } else if a.flags & axle_flags::LAST_OF_EVENT != 0 {
+            with_progress(books, |p| {
+                p.last_identified =
+                    Some(p.last_identified.map_or(a.event_id, |l| l.max(a.event_id)));
+            });
+        }
+    };
     let take_raw = |h: &RawHeader| {
         if h.is_end_of_stream() {
+            if watch.events {
+                with_progress(books, |p| p.raw_ended_at = Some(h.first_sample));
+            }
             return;
+        }
+        if watch.events {
+            with_progress(books, |p| {
+                p.first_raw_sample.get_or_insert(h.first_sample);
+            });
         }
         let mut s = seen.borrow_mut();
         s.raw_blocks += 1;
@@ -183,18 +376,43 @@ where
         s.raw_rate_hz = h.sample_rate_hz;
     };
     let settings = StageSettings { stop: Some(stop.clone()), ..StageSettings::default() };
-    match &raw_sub {
-        Some(r) => {
-            let mut raw_inlet = on_sample(r, |sample| {
+    {
+        let mut raw_inlet = raw_sub.as_ref().map(|r| {
+            on_sample(r, |sample| {
                 take_raw(sample.user_header());
                 Flow::Continue
-            });
-            run_stage::<S>(&mut [&mut inlet, &mut raw_inlet], &settings)
+            })
+        });
+        let mut event_inlet = event_sub.as_ref().map(|e| {
+            on_sample(e, |sample| {
+                take_event(sample.user_header());
+                Flow::Continue
+            })
+        });
+        let mut axles_inlet = axles_sub.as_ref().map(|a| {
+            on_sample(a, |sample| {
+                take_axles(sample.payload());
+                Flow::Continue
+            })
+        });
+        let mut inlets: Vec<&mut dyn bwim_bus::Inlet<'_, S>> = vec![&mut inlet];
+        if let Some(a) = axles_inlet.as_mut() {
+            inlets.push(a);
         }
-        None => run_stage::<S>(&mut [&mut inlet], &settings),
+        if let Some(r) = raw_inlet.as_mut() {
+            inlets.push(r);
+        }
+        if let Some(e) = event_inlet.as_mut() {
+            inlets.push(e);
+        }
+        run_stage::<S>(&mut inlets, &settings).context("vehicle monitor loop")?;
     }
-    .context("vehicle monitor loop")?;
     drop(inlet);
+    if let Some(e) = &event_sub {
+        while let Some(sample) = e.receive().context("event monitor")? {
+            take_event(sample.user_header());
+        }
+    }
     while let Some(sample) = sub.receive().context("vehicle monitor")? {
         take(sample.payload());
     }

@@ -24,7 +24,7 @@ use bwim_site::Site;
 use bwim_stages::pacing::Pacer;
 use bwim_stages::source::{RawSource, SourceSpec};
 
-use super::monitor::Monitor;
+use super::monitor::{Monitor, Watch};
 use super::{CpuTime, End, Outcome, Settings, Supervisor, Wake, cleanup};
 use crate::cmd::run::{Plan, Report, Source, is_end_marker};
 
@@ -41,13 +41,8 @@ pub fn execute(plan: &Plan) -> Result<Report> {
         bail!("--external needs the multi-process pipeline (drop --in-process)");
     }
     let mut sup = Supervisor::new(Settings::default())?;
-    let monitor = Monitor::start::<L>(
-        &plan.bus,
-        plan.keep_records,
-        plan.watch_raw,
-        is_end_marker,
-        sup.sender(),
-    )?;
+    let watch = Watch { keep_records: plan.keep_records, raw: plan.watch_raw, events: false };
+    let monitor = Monitor::start::<L>(&plan.bus, watch, is_end_marker, sup.sender())?;
     let stop_all = Arc::new(AtomicBool::new(false));
     let stop_source = Arc::new(AtomicBool::new(false));
     let (ready_tx, ready_rx) = channel::<usize>();
@@ -95,7 +90,16 @@ pub fn execute(plan: &Plan) -> Result<Report> {
     drop(sup);
     let cleaned = cleanup::after_run(&plan.bus);
     let (outcome, wall) = result?;
-    Ok(Report { outcome, seen, cpu, wall, killed: Vec::new(), cleaned })
+    Ok(Report {
+        outcome,
+        seen,
+        cpu,
+        wall,
+        killed: Vec::new(),
+        cleaned,
+        restarts: Vec::new(),
+        not_weighed: Vec::new(),
+    })
 }
 
 /// [`Supervisor::wait`] for the four threads, failing as stalled when, once the source thread
@@ -184,12 +188,20 @@ fn spawn_consumer(
                 let _ = ready.send(i);
             };
             let r: Result<()> = match stage {
-                "filter" => bwim_stages::run_filter::<L>(&bus, &site, &settings, &mut on_ready)
-                    .map(|_| ())
-                    .map_err(anyhow::Error::from),
-                "identify" => bwim_stages::run_identify::<L>(&bus, &site, &settings, &mut on_ready)
-                    .map(|_| ())
-                    .map_err(anyhow::Error::from),
+                "filter" => {
+                    bwim_stages::run_filter::<L>(&bus, &site, None, &settings, &mut on_ready)
+                        .map(|_| ())
+                        .map_err(anyhow::Error::from)
+                }
+                "identify" => bwim_stages::run_identify::<L>(
+                    &bus,
+                    &site,
+                    Default::default(),
+                    &settings,
+                    &mut on_ready,
+                )
+                .map(|_| ())
+                .map_err(anyhow::Error::from),
                 _ => {
                     let options = bwim_stages::WeighOptions { records, ..Default::default() };
                     bwim_stages::run_weigh::<L>(&bus, &site, &options, &settings, &mut on_ready)

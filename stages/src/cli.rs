@@ -14,8 +14,8 @@ use bwim_bus::iceoryx2::prelude::{LogLevel, ipc};
 use bwim_bus::{BusConfig, StageExit, StageSettings};
 use bwim_site::Site;
 
-use crate::filter_stage::run_filter;
-use crate::identify_stage::run_identify;
+use crate::filter_stage::{Resume, run_filter};
+use crate::identify_stage::{IdentifyResume, run_identify};
 use crate::log::{self, Level};
 use crate::weigh_stage::{WeighOptions, run_weigh};
 
@@ -94,6 +94,19 @@ fn exit_text(exit: Option<StageExit>) -> &'static str {
 pub struct FilterArgs {
     #[command(flatten)]
     common: Common,
+    /// Take over from a crashed filter stage: number the events from this id (one past the
+    /// last event it published). `bwim run` passes it when it restarts the stage.
+    #[arg(long, requires = "resume_after_sample")]
+    first_event_id: Option<u64>,
+    /// With --first-event-id: the stream sample the crashed stage had searched up to; a span
+    /// between it and the first block this stage gets is reported as a GAP event.
+    #[arg(long, requires = "first_event_id")]
+    resume_after_sample: Option<u64>,
+    /// With --first-event-id: the raw stream already ended (one past this sample) before
+    /// this stage started; report the span after --resume-after-sample as a gap, send the
+    /// end of stream and exit.
+    #[arg(long, requires = "first_event_id")]
+    input_ended_at: Option<u64>,
 }
 
 /// `bwim-identify`.
@@ -102,6 +115,14 @@ pub struct FilterArgs {
 pub struct IdentifyArgs {
     #[command(flatten)]
     common: Common,
+    /// The event stream already ended before this stage started (a restart after the end):
+    /// send the end of stream on axles and exit.
+    #[arg(long)]
+    input_ended: bool,
+    /// Take over from a crashed identify stage: skip the events up to this id (identified
+    /// before the crash; the event service's history sends them again).
+    #[arg(long)]
+    skip_through_event: Option<u64>,
 }
 
 /// `bwim-weigh`.
@@ -119,6 +140,22 @@ pub struct WeighArgs {
     /// After the end of stream, wait at most this long (s) for readers of vehicle to leave.
     #[arg(long, default_value_t = 2.0)]
     linger_s: f64,
+    /// Take over from a crashed weigh stage: ignore the events up to this id (they were
+    /// accounted for before the crash; the event service's history sends the last ones
+    /// again). `bwim run` passes it when it restarts the stage.
+    #[arg(long)]
+    skip_through_event: Option<u64>,
+    /// The event stream already ended before this stage started (a restart): do not wait
+    /// for its end of stream.
+    #[arg(long)]
+    event_ended: bool,
+    /// The axles stream already ended before this stage started (a restart).
+    #[arg(long)]
+    axles_ended: bool,
+    /// Give up an event whose axles have not come after this many newer events (a GAP record,
+    /// reason NOT_IDENTIFIED).
+    #[arg(long, default_value_t = 256)]
+    max_pending: usize,
 }
 
 /// Entry point of `bwim-filter`.
@@ -128,17 +165,29 @@ pub fn filter_main() -> ExitCode {
         "bwim-filter",
         (|| {
             let (site, bus) = args.common.init("bwim-filter")?;
-            let r =
-                run_filter::<ipc::Service>(&bus, &site, &StageSettings::default(), &mut || {
-                    print_ready("filter")
-                })?;
+            let resume = match (args.first_event_id, args.resume_after_sample) {
+                (Some(first_event_id), Some(after_sample)) => Some(Resume {
+                    first_event_id,
+                    after_sample,
+                    input_ended_at: args.input_ended_at,
+                }),
+                _ => None,
+            };
+            let r = run_filter::<ipc::Service>(
+                &bus,
+                &site,
+                resume,
+                &StageSettings::default(),
+                &mut || print_ready("filter"),
+            )?;
             log::emit(
                 Level::Info,
                 format_args!(
-                    "{}: {} blocks, {} events, {} sequence gaps, {} rejected blocks, {} undelivered",
+                    "{}: {} blocks, {} events, {} gap events, {} sequence gaps, {} rejected blocks, {} undelivered",
                     exit_text(r.exit),
                     r.blocks,
                     r.events,
+                    r.gaps,
                     r.sequence_gaps,
                     r.rejected_blocks,
                     r.undelivered
@@ -156,10 +205,16 @@ pub fn identify_main() -> ExitCode {
         "bwim-identify",
         (|| {
             let (site, bus) = args.common.init("bwim-identify")?;
-            let r =
-                run_identify::<ipc::Service>(&bus, &site, &StageSettings::default(), &mut || {
-                    print_ready("identify")
-                })?;
+            let r = run_identify::<ipc::Service>(
+                &bus,
+                &site,
+                IdentifyResume {
+                    skip_through_event: args.skip_through_event,
+                    input_ended: args.input_ended,
+                },
+                &StageSettings::default(),
+                &mut || print_ready("identify"),
+            )?;
             log::emit(
                 Level::Info,
                 format_args!(
@@ -187,6 +242,9 @@ pub fn weigh_main() -> ExitCode {
                 records: args.records.clone(),
                 latency: args.latency.clone(),
                 linger: std::time::Duration::from_secs_f64(args.linger_s.max(0.0)),
+                skip_through_event: args.skip_through_event,
+                inputs_ended: (args.event_ended, args.axles_ended),
+                max_pending: args.max_pending,
                 ..WeighOptions::default()
             };
             let r = run_weigh::<ipc::Service>(
@@ -199,10 +257,11 @@ pub fn weigh_main() -> ExitCode {
             log::emit(
                 Level::Info,
                 format_args!(
-                    "{}: {} vehicles from {} events",
+                    "{}: {} vehicles from {} events, {} gap records",
                     exit_text(r.exit),
                     r.vehicles,
-                    r.events
+                    r.events,
+                    r.gaps
                 ),
             );
             if r.sink_failures > 0 {

@@ -16,7 +16,7 @@
 
 use bwim_bus::{
     AxleQuality, AxlesRecord, EventHeader, MAX_AXLES, Trace, VehicleRecord as WireVehicle,
-    axle_flags, vehicle_flags,
+    axle_flags, gap_reason, vehicle_flags,
 };
 use bwim_identify::VehicleAxles;
 use bwim_weigh::VehicleAxles as WeighAxles;
@@ -185,6 +185,7 @@ pub fn end_of_stream_vehicle(event_id: u64, trace: Trace) -> WireVehicle {
 /// (NaN), and its flags become the bit names.
 pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
     let n = (w.axle_count as usize).min(MAX_AXLES);
+    let is_gap = w.flags & vehicle_flags::GAP != 0;
     let offsets = w.axle_offsets_m[..n].to_vec();
     let spacings = offsets.windows(2).map(|p| p[1] - p[0]).collect();
     let names = [
@@ -192,10 +193,11 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
         (vehicle_flags::NEGATIVE_AXLE_WEIGHT, "negative_axle_weight"),
         (vehicle_flags::POOR_FIT, "poor_fit"),
         (vehicle_flags::MULTIPLE_PRESENCE, "multiple_presence"),
+        (vehicle_flags::GAP, "gap"),
     ];
     VehicleRecord {
         event_id: w.event_id,
-        vehicle_index: w.vehicle_index,
+        vehicle_index: if is_gap { 0 } else { w.vehicle_index },
         event_start_sample: 0,
         entry_time_s: w.t0_s,
         lane: w.lane,
@@ -221,8 +223,76 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
             .iter()
             .filter(|(bit, _)| w.flags & bit != 0)
             .map(|(_, name)| (*name).to_string())
+            .chain(is_gap.then(|| gap_flag(w.vehicle_index).to_string()))
             .collect(),
+        gap_end_s: is_gap.then_some(w.axle_times_s[0]),
     }
+}
+
+/// The record flag naming a gap's reason ([`gap_reason`]).
+pub fn gap_flag(reason: u32) -> &'static str {
+    match reason {
+        gap_reason::NOT_FILTERED => "gap: not searched for vehicles (the filter stage was down)",
+        gap_reason::NOT_IDENTIFIED => "gap: not identified (the identify stage was down)",
+        gap_reason::NOT_WEIGHED => "gap: not weighed (the weigh stage was down)",
+        _ => "gap",
+    }
+}
+
+/// A gap (see `bus/CONTRACT.md`, "Gaps"): event `event_id`, stream samples `[from, from +
+/// samples)` at `fs` Hz (wall-clock time of `from`: `wall_ns`, 0 = unknown) may hold vehicles
+/// that are not reported, for `reason` ([`gap_reason`]). The wire record and the sink record.
+pub fn gap_records(
+    event_id: u64,
+    from: u64,
+    samples: u64,
+    fs: f64,
+    wall_ns: u64,
+    reason: u32,
+) -> (WireVehicle, VehicleRecord) {
+    let t0 = from as f64 / fs;
+    let t1 = (from + samples) as f64 / fs;
+    let mut w = WireVehicle {
+        event_id,
+        vehicle_index: reason,
+        t0_s: t0,
+        t0_wall_ns: wall_ns,
+        speed_m_s: f64::NAN,
+        gvw_kn: f64::NAN,
+        flags: vehicle_flags::GAP,
+        ..WireVehicle::default()
+    };
+    w.axle_times_s[0] = t1;
+    let r = VehicleRecord {
+        event_id,
+        vehicle_index: 0,
+        event_start_sample: from,
+        entry_time_s: t0,
+        lane: 0,
+        speed_mps: f64::NAN,
+        accel_mps2: f64::NAN,
+        axle_count: 0,
+        axle_offsets_m: Vec::new(),
+        spacings_m: Vec::new(),
+        is_group: Vec::new(),
+        class_code: 0,
+        axle_weights_kn: Vec::new(),
+        gvw_kn: f64::NAN,
+        residual_rms_microstrain: f64::NAN,
+        reduced_chi2: None,
+        condition_number: f64::NAN,
+        cutoff_hz: f64::NAN,
+        vssb_speed_rms_rel: f64::NAN,
+        fit_residual_rel: f64::NAN,
+        flags: vec!["gap".into(), gap_flag(reason).into()],
+        gap_end_s: Some(t1),
+    };
+    (w, r)
+}
+
+/// The `EVENT_DONE` marker of event `event_id` (weighed, no vehicle record).
+pub fn event_done_vehicle(event_id: u64, trace: Trace) -> WireVehicle {
+    WireVehicle { event_id, flags: vehicle_flags::EVENT_DONE, trace, ..WireVehicle::default() }
 }
 
 #[cfg(test)]
@@ -327,6 +397,7 @@ mod tests {
             fit_residual_rel: fit_residual_rel(&a),
             flags: vec!["high_residual: rms 0.4".into()],
             class_code: 9,
+            gap_end_s: None,
         };
         let w = wire_vehicle(&rec, &a, &h);
         assert_eq!(w.flags, vehicle_flags::POOR_FIT);

@@ -13,7 +13,7 @@
 //!   ([`flags_to_bits`], [`flags_from_bits`]); the count of filled missing values is not
 //!   carried (only the `MISSING_VALUES` bit).
 
-use bwim_bus::{EventHeader, event_flags};
+use bwim_bus::{EventHeader, RawHeader, event_flags};
 use bwim_filter::{Event, EventFlags, cutoff_hz};
 use bwim_site::Site;
 
@@ -84,6 +84,30 @@ pub fn end_of_stream_header(next_id: u64, channels: u32, fs: f64) -> EventHeader
         channels,
         sample_rate_hz: fs,
         flags: event_flags::END_OF_STREAM,
+        ..EventHeader::default()
+    }
+}
+
+/// The header of a `GAP` event (no payload, `channels` 0): samples `[from, from + span)` of
+/// the stream of `raw` were not searched for vehicles (a restarted filter stage, see
+/// `bus/CONTRACT.md`).
+pub fn gap_header(id: u64, from: u64, span: u64, raw: &RawHeader) -> EventHeader {
+    let wall = if raw.first_sample_wall_ns == 0 {
+        0
+    } else {
+        let back = (raw.first_sample.saturating_sub(from) as f64 / raw.sample_rate_hz * 1e9) as u64;
+        raw.first_sample_wall_ns.saturating_sub(back)
+    };
+    EventHeader {
+        event_id: id,
+        first_sample: from,
+        samples: u32::try_from(span).unwrap_or(u32::MAX),
+        channels: 0,
+        sample_rate_hz: raw.sample_rate_hz,
+        flags: event_flags::GAP,
+        stream_id: raw.stream_id,
+        epoch: raw.epoch,
+        first_sample_wall_ns: wall,
         ..EventHeader::default()
     }
 }

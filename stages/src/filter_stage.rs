@@ -15,6 +15,9 @@
 //! - End of stream (an empty raw block): the detector is flushed, the last events are sent,
 //!   then the end-of-stream marker; the loop ends.
 //! - Blocks inconsistent with the site (channels, sample rate) are counted and skipped.
+//! - Restart after a crash ([`Resume`]): event ids continue at `first_event_id`; if the first
+//!   block starts after `after_sample` (the end of the last event the run saw), the span in
+//!   between was never searched: a `GAP` event header for it goes out first (no payload).
 
 use std::collections::VecDeque;
 
@@ -30,8 +33,10 @@ use bwim_filter::{Event, EventDetector};
 use bwim_site::Site;
 
 use crate::error::StageError;
-use crate::event_window::{end_of_stream_header, event_header, lowpass_for, wire_value};
-use crate::linger::{DEFAULT_LINGER, linger};
+use crate::event_window::{
+    end_of_stream_header, event_header, gap_header, lowpass_for, wire_value,
+};
+use crate::linger::{DEFAULT_LINGER, linger_serving};
 use crate::{log_info, log_warn};
 
 /// Raw blocks whose traces are kept to find the one holding an event's last sample.
@@ -48,6 +53,8 @@ pub struct FilterReport {
     pub samples: u64,
     /// Events published.
     pub events: u64,
+    /// `GAP` headers published (spans missed while the stage was down).
+    pub gaps: u64,
     /// Jumps in the raw sequence numbers.
     pub sequence_gaps: u64,
     /// Blocks skipped (inconsistent with the site, or overlapping).
@@ -56,6 +63,21 @@ pub struct FilterReport {
     pub undelivered: u64,
     /// The end of stream was seen and forwarded.
     pub end_of_stream: bool,
+}
+
+/// Where a restarted filter stage takes over (given by the supervisor, see
+/// `bus/CONTRACT.md`, "Gaps").
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Resume {
+    /// Id of the first event (one past the last event published before the crash).
+    pub first_event_id: u64,
+    /// Stream index one past the last sample known to be searched (the end of the last
+    /// event published before the crash, or the stream's first sample).
+    pub after_sample: u64,
+    /// The raw stream already ended, one past this sample, before the restart: no block will
+    /// come. The stage reports the span after `after_sample` as a gap, sends the end of
+    /// stream and ends.
+    pub input_ended_at: Option<u64>,
 }
 
 /// The filter stage's state between blocks.
@@ -69,6 +91,7 @@ pub struct FilterState {
     wall0_ns: u64,
     next_event_id: u64,
     last_trace: Trace,
+    resume: Option<Resume>,
     report: FilterReport,
 }
 
@@ -87,8 +110,45 @@ impl FilterState {
             wall0_ns: 0,
             next_event_id: 0,
             last_trace: Trace::default(),
+            resume: None,
             report: FilterReport::default(),
         })
+    }
+
+    /// A state that takes over from a crashed stage (see [`Resume`]).
+    pub fn resuming(site: &Site, resume: Resume) -> Result<Self, StageError> {
+        let mut s = Self::new(site)?;
+        s.detector.set_next_id(resume.first_event_id);
+        s.next_event_id = resume.first_event_id;
+        s.resume = Some(resume);
+        Ok(s)
+    }
+
+    /// Sends the `GAP` header of a restarted stage before its first block (see [`Resume`]).
+    fn announce_gap<S: Service>(&mut self, h: &RawHeader, out: &EventPublisher<S>, t_in: u64) {
+        let Some(r) = self.resume.take() else { return };
+        if h.first_sample <= r.after_sample {
+            return;
+        }
+        let span = h.first_sample - r.after_sample;
+        let id = self.detector.next_id();
+        let mut g = gap_header(id, r.after_sample, span, h);
+        g.trace = h.trace;
+        g.trace.set_in(Stage::Filter, t_in);
+        g.trace.set_out(Stage::Filter, clock::monotonic_ns());
+        log_warn!(
+            "restarted: samples {}..{} ({:.1} s) were not searched; gap event {id} sent",
+            r.after_sample,
+            h.first_sample,
+            span as f64 / h.sample_rate_hz
+        );
+        if let Err(e) = out.send_slice(&g, &[]) {
+            self.report.undelivered += 1;
+            log_warn!("gap event {id} not delivered: {e}");
+        }
+        self.report.gaps += 1;
+        self.detector.set_next_id(id + 1);
+        self.next_event_id = id + 1;
     }
 
     /// What was done so far.
@@ -133,6 +193,24 @@ impl FilterState {
         self.events.clear();
     }
 
+    /// Ends a restarted stage whose input ended before it started (see
+    /// [`Resume::input_ended_at`]): the gap up to `end`, then the end of stream.
+    pub fn end_without_input<S: Service>(&mut self, end: u64, fs: f64, out: &EventPublisher<S>) {
+        let t_in = clock::monotonic_ns();
+        let channels = self.site.channels.len() as u32;
+        let eos =
+            RawHeader { first_sample: end, sample_rate_hz: fs, channels, ..RawHeader::default() };
+        self.announce_gap(&eos, out, t_in);
+        let mut h = end_of_stream_header(self.next_event_id, channels, fs);
+        h.trace.set_in(Stage::Filter, t_in);
+        h.trace.set_out(Stage::Filter, clock::monotonic_ns());
+        if let Err(e) = out.send_slice(&h, &[]) {
+            log_warn!("end of stream not delivered on event: {e}");
+        }
+        self.report.end_of_stream = true;
+        log_info!("restarted after the end of the raw stream: end of stream sent");
+    }
+
     /// Handles one raw block (header and payload read in place).
     pub fn on_raw<S: Service>(
         &mut self,
@@ -174,6 +252,9 @@ impl FilterState {
             log_warn!("raw: expected block {}, got {}", self.next_sequence, h.sequence);
         }
         self.next_sequence = h.sequence + 1;
+        if !h.is_end_of_stream() {
+            self.announce_gap(h, out, t_in);
+        }
         if h.first_sample_wall_ns != 0 {
             self.wall0_ns = h
                 .first_sample_wall_ns
@@ -226,9 +307,11 @@ impl FilterState {
 /// Runs the filter stage on the bus of `bus` until end of stream, a signal or the stop flag.
 /// `ready` is called once the ports exist and are connected. After the end of stream it
 /// lingers until its readers are gone, at most [`DEFAULT_LINGER`] ([`crate::linger`]).
+/// `resume`: this stage takes over from a crashed one ([`Resume`]).
 pub fn run_filter<S: Service>(
     bus: &BusConfig,
     site: &Site,
+    resume: Option<Resume>,
     settings: &StageSettings,
     ready: &mut dyn FnMut(),
 ) -> Result<FilterReport, StageError>
@@ -241,8 +324,18 @@ where
     let input = raw.subscriber()?;
     input.update_connections()?;
     let output = ev.publisher()?;
-    let mut state = FilterState::new(site)?;
+    let mut state = match resume {
+        Some(r) => FilterState::resuming(site, r)?,
+        None => FilterState::new(site)?,
+    };
     ready();
+    if let Some(end) = resume.and_then(|r| r.input_ended_at) {
+        state.end_without_input(end, site.sample_rate_hz, &output);
+        linger_serving(&node, || ev.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
+        let mut report = state.report.clone();
+        report.exit = Some(StageExit::Stopped);
+        return Ok(report);
+    }
     let exit = {
         let mut inlet = on_sample(&input, |s| {
             let h = *s.user_header();
@@ -251,7 +344,7 @@ where
         run_stage(&mut [&mut inlet], settings)?
     };
     if state.report.end_of_stream {
-        linger(&node, || ev.subscriber_count(), DEFAULT_LINGER);
+        linger_serving(&node, || ev.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
     }
     let mut report = state.report.clone();
     report.exit = Some(exit);

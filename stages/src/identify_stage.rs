@@ -5,21 +5,24 @@
 //! vehicle, `LAST_OF_EVENT` on the last, or one `NO_VEHICLE` placeholder when the
 //! identification finds none or fails (logged), so the weigher never waits for an event.
 //! Trace: the event's, plus identify `in` (event received) and `out` (just before each send).
+//! A filter `GAP` event (no window) is answered with the `NO_VEHICLE` placeholder.
 //! End of stream: forwarded as an `END_OF_STREAM` axles record; the loop ends.
+
+use std::cell::RefCell;
 
 use bwim_bus::iceoryx2::port::listener::Listener;
 use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::{
     AxlesRecord, BusConfig, BusPublisher, EventHeader, Flow, Stage, StageExit, StageSettings,
-    clock, event_flags, on_sample, run_stage, services,
+    Trace, clock, event_flags, on_sample, run_stage, services,
 };
 use bwim_site::Site;
 
 use crate::convert::{end_of_stream_axles, is_vehicle, no_vehicle_record};
 use crate::error::StageError;
 use crate::event_window::EventView;
-use crate::linger::{DEFAULT_LINGER, linger};
+use crate::linger::{DEFAULT_LINGER, linger_serving};
 use crate::process::IdentifyStep;
 use crate::{log_debug, log_info, log_warn};
 
@@ -99,6 +102,11 @@ impl IdentifyState {
             );
             return Flow::Stop;
         }
+        if h.flags & event_flags::GAP != 0 {
+            // A span the filter never searched: nothing to identify, the weigher reports it.
+            self.send(out, no_vehicle_record(h), t_in);
+            return Flow::Continue;
+        }
         self.report.events += 1;
         let records = match EventView::new(h, data, self.channels) {
             Ok(view) => {
@@ -126,12 +134,28 @@ impl IdentifyState {
     }
 }
 
+/// Where a restarted identify stage takes over (given by the supervisor).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct IdentifyResume {
+    /// Events up to this id were identified before the crash: the event service's history
+    /// sends them again, they are skipped.
+    pub skip_through_event: Option<u64>,
+    /// The event stream ended before this restart (see [`ENDED_INPUT_QUIET`]).
+    pub input_ended: bool,
+}
+
+/// After a restart past the end of its input, how long a stage waits for what the service's
+/// history still holds before it takes the input as ended.
+pub const ENDED_INPUT_QUIET: std::time::Duration = std::time::Duration::from_secs(1);
+
 /// Runs the identify stage on the bus of `bus` until end of stream, a signal or the stop flag.
 /// `ready` is called once the ports exist and are connected. After the end of stream it
 /// lingers until its readers are gone, at most [`DEFAULT_LINGER`] ([`crate::linger`]).
+/// `resume`: this stage takes over from a crashed one ([`IdentifyResume`]).
 pub fn run_identify<S: Service>(
     bus: &BusConfig,
     site: &Site,
+    resume: IdentifyResume,
     settings: &StageSettings,
     ready: &mut dyn FnMut(),
 ) -> Result<IdentifyReport, StageError>
@@ -144,17 +168,36 @@ where
     let input = ev.subscriber()?;
     input.update_connections()?;
     let output = ax.publisher()?;
-    let mut state = IdentifyState::new(site)?;
+    let state = IdentifyState::new(site)?;
     ready();
+    let state = RefCell::new(state);
     let exit = {
         let mut inlet = on_sample(&input, |s| {
             let h = *s.user_header();
-            state.on_event(&h, s.payload(), &output)
+            let skip = h.flags & event_flags::END_OF_STREAM == 0
+                && resume.skip_through_event.is_some_and(|n| h.event_id <= n);
+            if skip {
+                return Flow::Continue;
+            }
+            state.borrow_mut().on_event(&h, s.payload(), &output)
         });
+        if resume.input_ended {
+            // A restart after the end of the event stream: take what the service's history
+            // still holds (its end of stream, if the filter is still there); after a quiet
+            // second, nothing more will come.
+            inlet = inlet.with_deadline(ENDED_INPUT_QUIET, || {
+                log_info!("restarted after the end of the event stream: end of stream sent");
+                let mut s = state.borrow_mut();
+                s.send(&output, end_of_stream_axles(0, Trace::default()), clock::monotonic_ns());
+                s.report.end_of_stream = true;
+                Flow::Stop
+            });
+        }
         run_stage(&mut [&mut inlet], settings)?
     };
+    let state = state.into_inner();
     if state.report.end_of_stream {
-        linger(&node, || ax.subscriber_count(), DEFAULT_LINGER);
+        linger_serving(&node, || ax.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
     }
     let mut report = state.report.clone();
     report.exit = Some(exit);

@@ -35,6 +35,6 @@ pub mod source;
 pub mod weigh_stage;
 
 pub use error::StageError;
-pub use filter_stage::{FilterReport, run_filter};
-pub use identify_stage::{IdentifyReport, run_identify};
+pub use filter_stage::{FilterReport, Resume, run_filter};
+pub use identify_stage::{IdentifyReport, IdentifyResume, run_identify};
 pub use weigh_stage::{WeighOptions, WeighReport, run_weigh};

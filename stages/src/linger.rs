@@ -21,10 +21,27 @@ pub const DEFAULT_LINGER: Duration = Duration::from_secs(3600);
 /// Waits until `subscribers()` is 0, `max` has passed or a termination was requested.
 /// Returns whether the readers were gone.
 pub fn linger<S: Service>(node: &Node<S>, subscribers: impl Fn() -> usize, max: Duration) -> bool {
+    linger_serving(node, subscribers, || {}, max)
+}
+
+/// [`linger`], calling `serve` every 100 ms: a reader restarted after a crash then gets the
+/// service's history (iceoryx2 delivers it on the publisher's `update_connections`, which
+/// `serve` calls, then notifies).
+pub fn linger_serving<S: Service>(
+    node: &Node<S>,
+    subscribers: impl Fn() -> usize,
+    serve: impl Fn(),
+    max: Duration,
+) -> bool {
     let start = std::time::Instant::now();
+    let mut served = start;
     loop {
         if subscribers() == 0 {
             return true;
+        }
+        if served.elapsed() >= Duration::from_millis(100) {
+            serve();
+            served = std::time::Instant::now();
         }
         if start.elapsed() >= max || bwim_bus::termination_requested() {
             return false;

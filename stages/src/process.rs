@@ -253,6 +253,7 @@ impl WeighStep {
                     vssb_speed_rms_rel: convert::vssb_speed_rms_rel(a),
                     fit_residual_rel: convert::fit_residual_rel(a),
                     flags,
+                    gap_end_s: None,
                 }
             })
             .collect())

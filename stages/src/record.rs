@@ -69,4 +69,15 @@ pub struct VehicleRecord {
     pub fit_residual_rel: f64,
     /// Everything doubtful about this record, each naming the check that failed.
     pub flags: Vec<String>,
+    /// A gap record (flag `gap`; no vehicle: vehicles may be missing between `entry_time_s`
+    /// and this time, s from the stream's first sample). `None` for a vehicle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap_end_s: Option<f64>,
+}
+
+impl VehicleRecord {
+    /// Whether this is a gap record, not a vehicle.
+    pub fn is_gap(&self) -> bool {
+        self.gap_end_s.is_some()
+    }
 }

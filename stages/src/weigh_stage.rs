@@ -12,13 +12,20 @@
 //!   when the join completed, weigh `out` = just before the send; sink `in`/`out` around the
 //!   sink writes (not on the wire: the record is published first).
 //! - Events without vehicle and failed weighings are logged and counted
-//!   ([`WeighReport::events_without_vehicle`], [`WeighReport::weigh_failures`]); a join that
-//!   never completes is given up after `max_pending` newer entries (counted, logged).
+//!   ([`WeighReport::events_without_vehicle`], [`WeighReport::weigh_failures`]), and an
+//!   `EVENT_DONE` marker goes out on **vehicle** so every event id is accounted for; a join
+//!   that never completes is given up after `max_pending` newer entries, or left at the end of
+//!   stream: an event without axles becomes a `GAP` record (reason `NOT_IDENTIFIED`, also
+//!   written to the sinks), axles without event are only counted (the supervisor reports
+//!   events that never reached this stage).
+//! - A filter `GAP` event (a span the filter never searched) becomes a `GAP` record (reason
+//!   `NOT_FILTERED`). After a restart (`skip_through_event`), events up to that id, which the
+//!   event service's history sends again, are ignored; so are axles of events already done.
 //! - End of stream: once both inputs sent theirs, what is left is counted, sinks are
 //!   finished, the latency report written, an `END_OF_STREAM` vehicle record sent; the loop ends.
 
 use std::cell::RefCell;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
 use bwim_bus::iceoryx2::port::listener::Listener;
@@ -26,14 +33,15 @@ use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::{
     AxlesRecord, BusConfig, BusPublisher, EventHeader, Flow, Stage, StageExit, StageSettings,
-    Trace, VehicleRecord as WireVehicle, axle_flags, clock, event_flags, on_sample, run_stage,
-    services,
+    Trace, VehicleRecord as WireVehicle, axle_flags, clock, event_flags, gap_reason, on_sample,
+    run_stage, services,
 };
 use bwim_site::Site;
 
-use crate::convert::{end_of_stream_vehicle, wire_vehicle};
+use crate::convert::{end_of_stream_vehicle, event_done_vehicle, gap_records, wire_vehicle};
 use crate::error::StageError;
 use crate::event_window::EventView;
+use crate::identify_stage::ENDED_INPUT_QUIET;
 use crate::latency::{Latency, LatencyReport};
 use crate::linger::linger;
 use crate::process::{PreparedEvent, WeighStep};
@@ -55,6 +63,12 @@ pub struct WeighOptions {
     /// After the end of stream, wait at most this long for the readers of **vehicle** to
     /// leave ([`crate::linger`]); 0 = not at all.
     pub linger: std::time::Duration,
+    /// Ignore events (and their axles) up to this id: they were accounted for before this
+    /// stage was restarted.
+    pub skip_through_event: Option<u64>,
+    /// (event, axles): that input's end of stream passed before this stage was restarted;
+    /// it is taken as received.
+    pub inputs_ended: (bool, bool),
 }
 
 /// What the weigh stage did.
@@ -72,6 +86,10 @@ pub struct WeighReport {
     pub weigh_failures: u64,
     /// Joins given up or left at end of stream (event or axles missing).
     pub incomplete_joins: u64,
+    /// Gap records written (filter gaps, events whose axles never came).
+    pub gaps: u64,
+    /// Events and axles records ignored as already accounted for (after a restart).
+    pub skipped: u64,
     /// Records whose send failed or reached no subscriber.
     pub undelivered: u64,
     /// Sink write failures.
@@ -99,6 +117,8 @@ pub struct WeighState {
     axles: BTreeMap<u64, PendingAxles>,
     eos_event: Option<Trace>,
     eos_axles: Option<Trace>,
+    /// Recently finished event ids (late or repeated axles of them are ignored).
+    finished: BTreeSet<u64>,
     sinks: Vec<Box<dyn RecordSink>>,
     latency: Latency,
     options: WeighOptions,
@@ -121,6 +141,7 @@ impl WeighState {
             axles: BTreeMap::new(),
             eos_event: None,
             eos_axles: None,
+            finished: BTreeSet::new(),
             sinks: open_sinks(&options.records, &site.name)?,
             latency: Latency::new(),
             options,
@@ -131,6 +152,18 @@ impl WeighState {
     /// What was done so far.
     pub fn report(&self) -> &WeighReport {
         &self.report
+    }
+
+    /// Takes the end of stream of the event (`true`) or axles input as received (a restart
+    /// after it passed, [`WeighOptions::inputs_ended`]).
+    pub fn input_ended<S: Service>(&mut self, event: bool, out: &VehiclePublisher<S>) -> Flow {
+        let (eos, name) =
+            if event { (&mut self.eos_event, "event") } else { (&mut self.eos_axles, "axles") };
+        if eos.is_none() {
+            *eos = Some(Trace::default());
+            log_info!("restarted after the end of stream of {name}: taken as ended");
+        }
+        self.maybe_finish(out)
     }
 
     /// Handles one event (window read in place).
@@ -145,13 +178,23 @@ impl WeighState {
             self.eos_event = Some(h.trace);
             return self.maybe_finish(out);
         }
+        if self.done_before(h.event_id) {
+            self.report.skipped += 1;
+            return Flow::Continue;
+        }
+        if h.flags & event_flags::GAP != 0 {
+            self.axles.remove(&h.event_id);
+            self.report.events += 1;
+            self.gap(h, gap_reason::NOT_FILTERED, out);
+            return Flow::Continue;
+        }
         let prepared = match EventView::new(h, data, self.channels) {
             Ok(view) => self.step.prepare(&view),
             Err(e) => PreparedEvent { header: *h, filtered: Err(e.to_string()) },
         };
         self.events.insert(h.event_id, (prepared, t));
         self.try_join(h.event_id, out);
-        self.prune();
+        self.prune(out);
         Flow::Continue
     }
 
@@ -162,6 +205,10 @@ impl WeighState {
             self.eos_axles = Some(a.trace);
             return self.maybe_finish(out);
         }
+        if self.done_before(a.event_id) {
+            self.report.skipped += 1;
+            return Flow::Continue;
+        }
         let p = self.axles.entry(a.event_id).or_default();
         p.records.push(*a);
         p.t_ns = t;
@@ -169,7 +216,7 @@ impl WeighState {
             p.complete = true;
             self.try_join(a.event_id, out);
         }
-        self.prune();
+        self.prune(out);
         Flow::Continue
     }
 
@@ -186,18 +233,74 @@ impl WeighState {
         };
         let t_in = pending.t_ns.max(t_event);
         self.report.events += 1;
+        self.mark_finished(id);
         let mut axles = pending.records;
         axles.sort_by_key(|a| a.vehicle_index);
-        match self.step.weigh(&event, &axles) {
-            Ok(records) if records.is_empty() => {
+        let weighed = self.step.weigh(&event, &axles);
+        match weighed {
+            Ok(records) if !records.is_empty() => {
+                self.emit(&event.header, &axles, records, t_in, out);
+                return;
+            }
+            Ok(_) => {
                 self.report.events_without_vehicle += 1;
                 log_debug!("event {id}: no vehicle to weigh");
             }
-            Ok(records) => self.emit(&event.header, &axles, records, t_in, out),
             Err(e) => {
                 self.report.weigh_failures += 1;
                 log_warn!("event {id}: {e}");
             }
+        }
+        let mut trace = axles.first().map_or(event.header.trace, |a| a.trace);
+        trace.merge(&event.header.trace);
+        trace.set_in(Stage::Weigh, t_in);
+        trace.set_out(Stage::Weigh, clock::monotonic_ns());
+        if let Err(e) = out.send(&event_done_vehicle(id, trace)) {
+            log_warn!("event {id}: its EVENT_DONE marker was not delivered: {e}");
+        }
+    }
+
+    /// Whether event `id` was accounted for already (before a restart, or finished).
+    fn done_before(&self, id: u64) -> bool {
+        self.options.skip_through_event.is_some_and(|s| id <= s) || self.finished.contains(&id)
+    }
+
+    fn mark_finished(&mut self, id: u64) {
+        self.finished.insert(id);
+        // Late axles can only be of recent events: keep the last few thousand ids.
+        while self.finished.len() > 4096 {
+            self.finished.pop_first();
+        }
+    }
+
+    /// Reports event `h` as a gap (wire and sinks).
+    fn gap<S: Service>(&mut self, h: &EventHeader, reason: u32, out: &VehiclePublisher<S>) {
+        self.mark_finished(h.event_id);
+        let (mut w, rec) = gap_records(
+            h.event_id,
+            h.first_sample,
+            u64::from(h.samples),
+            h.sample_rate_hz,
+            h.first_sample_wall_ns,
+            reason,
+        );
+        log_warn!("event {}: {}", h.event_id, rec.flags.last().map_or("gap", String::as_str));
+        w.trace = h.trace;
+        w.trace.stamp_in(Stage::Weigh);
+        w.trace.stamp_out(Stage::Weigh);
+        if let Err(e) = out.send(&w) {
+            self.report.undelivered += 1;
+            log_warn!("gap record of event {} not delivered: {e}", h.event_id);
+        }
+        for sink in &mut self.sinks {
+            if let Err(e) = sink.write(&rec).and_then(|()| sink.flush()) {
+                self.report.sink_failures += 1;
+                log_error!("{e}");
+            }
+        }
+        self.report.gaps += 1;
+        if self.options.collect {
+            self.report.records.push(rec);
         }
     }
 
@@ -250,12 +353,13 @@ impl WeighState {
     }
 
     /// Gives up joins that waited for `max_pending` newer entries.
-    fn prune(&mut self) {
+    fn prune<S: Service>(&mut self, out: &VehiclePublisher<S>) {
         let max = self.options.max_pending;
         while self.events.len() > max {
-            if let Some((id, _)) = self.events.pop_first() {
+            if let Some((id, (event, _))) = self.events.pop_first() {
                 self.report.incomplete_joins += 1;
                 log_warn!("event {id}: its axles never came; given up");
+                self.gap(&event.header, gap_reason::NOT_IDENTIFIED, out);
             }
         }
         while self.axles.len() > max {
@@ -278,6 +382,9 @@ impl WeighState {
                 self.events.len(),
                 self.axles.len()
             );
+        }
+        while let Some((_, (event, _))) = self.events.pop_first() {
+            self.gap(&event.header, gap_reason::NOT_IDENTIFIED, out);
         }
         for sink in &mut self.sinks {
             if let Err(e) = sink.finish() {
@@ -302,12 +409,13 @@ impl WeighState {
         }
         self.report.end_of_stream = true;
         log_info!(
-            "end of stream: {} vehicles from {} events ({} without vehicle, {} weighing failures, {} incomplete)",
+            "end of stream: {} vehicles from {} events ({} without vehicle, {} weighing failures, {} incomplete, {} gap records)",
             self.report.vehicles,
             self.report.events,
             self.report.events_without_vehicle,
             self.report.weigh_failures,
-            self.report.incomplete_joins
+            self.report.incomplete_joins,
+            self.report.gaps
         );
         Flow::Stop
     }
@@ -361,6 +469,18 @@ where
             state.borrow_mut().on_event(&h, s.payload(), &output)
         });
         let mut on_axles = on_sample(&axles, |s| state.borrow_mut().on_axles(&s, &output));
+        // A restart after the end of an input: what the service's history still holds comes
+        // first; after a quiet second the input is taken as ended.
+        let (event_ended, axles_ended) = options.inputs_ended;
+        if event_ended {
+            on_event = on_event
+                .with_deadline(ENDED_INPUT_QUIET, || state.borrow_mut().input_ended(true, &output));
+        }
+        if axles_ended {
+            on_axles = on_axles.with_deadline(ENDED_INPUT_QUIET, || {
+                state.borrow_mut().input_ended(false, &output)
+            });
+        }
         run_stage(&mut [&mut on_event, &mut on_axles], settings)?
     };
     let mut state = state.into_inner();

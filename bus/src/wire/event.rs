@@ -40,6 +40,10 @@ pub mod event_flags {
     pub const DEAD_CHANNEL: u32 = 1 << 9;
     /// A channel of the window has spikes (isolated outliers from its rolling median).
     pub const SPIKES: u32 = 1 << 10;
+    /// Not an event window: the samples `[first_sample, first_sample + samples)` were not
+    /// searched for vehicles (the filter stage restarted after a crash and this span passed
+    /// while it was down). No payload: `channels` is 0.
+    pub const GAP: u32 = 1 << 11;
 }
 
 /// User header of an event.

@@ -20,6 +20,25 @@ pub mod vehicle_flags {
     pub const MULTIPLE_PRESENCE: u32 = 1 << 3;
     /// End-of-stream marker (no vehicle): the weigher has sent every record of the stream.
     pub const END_OF_STREAM: u32 = 1 << 4;
+    /// Not a vehicle: a reported gap. Event `event_id` (or the span of a filter `GAP` event)
+    /// was not weighed: vehicles in it may be missing. `t0_s` = the start of the span (s from
+    /// the stream's first sample), `axle_times_s[0]` = its end, `axle_count` = 0; the reason
+    /// in [`VehicleRecord::vehicle_index`] ([`super::gap_reason`]).
+    pub const GAP: u32 = 1 << 5;
+    /// Marker (no vehicle): event `event_id` was weighed and gave no vehicle record (no
+    /// vehicle found, or the weighing failed: see the weigher's log). Lets a reader account
+    /// for every event id.
+    pub const EVENT_DONE: u32 = 1 << 6;
+}
+
+/// Why a [`vehicle_flags::GAP`] record was sent (its `vehicle_index`).
+pub mod gap_reason {
+    /// The span passed while the filter stage was down (a filter `GAP` event).
+    pub const NOT_FILTERED: u32 = 1;
+    /// The event's axles never came (the identify stage was down or lost it).
+    pub const NOT_IDENTIFIED: u32 = 2;
+    /// The event never reached the weigh stage (it was down), found by the supervisor.
+    pub const NOT_WEIGHED: u32 = 3;
 }
 
 /// One weighed vehicle.

@@ -11,7 +11,7 @@ use crate::error::StageError;
 use crate::record::VehicleRecord;
 
 /// The columns, in order.
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; 22] = [
     "event_id",
     "vehicle_index",
     "event_start_sample",
@@ -33,6 +33,7 @@ pub const COLUMNS: [&str; 21] = [
     "fit_residual_rel",
     "flags",
     "class_code",
+    "gap_end_s",
 ];
 
 fn list<T: ToString>(v: &[T]) -> String {
@@ -40,7 +41,7 @@ fn list<T: ToString>(v: &[T]) -> String {
 }
 
 /// One record as CSV cells.
-pub fn row(r: &VehicleRecord) -> [String; 21] {
+pub fn row(r: &VehicleRecord) -> [String; 22] {
     [
         r.event_id.to_string(),
         r.vehicle_index.to_string(),
@@ -63,6 +64,7 @@ pub fn row(r: &VehicleRecord) -> [String; 21] {
         r.fit_residual_rel.to_string(),
         r.flags.join("|"),
         r.class_code.to_string(),
+        r.gap_end_s.map_or(String::new(), |t| t.to_string()),
     ]
 }
 
@@ -126,7 +128,8 @@ where
 
 /// One CSV row back as a record.
 pub fn parse_row(cells: &::csv::StringRecord, line: u64) -> Result<VehicleRecord, String> {
-    if cells.len() != COLUMNS.len() {
+    // A file written before `gap_end_s` existed has one column less.
+    if cells.len() != COLUMNS.len() && cells.len() != COLUMNS.len() - 1 {
         return Err(format!("line {line}: {} columns, expected {}", cells.len(), COLUMNS.len()));
     }
     let c = |i: usize| &cells[i];
@@ -156,6 +159,10 @@ pub fn parse_row(cells: &::csv::StringRecord, line: u64) -> Result<VehicleRecord
             c(19).split('|').map(str::to_string).collect()
         },
         class_code: parse(c(20), COLUMNS[20], line)?,
+        gap_end_s: match cells.get(21) {
+            None | Some("") => None,
+            Some(t) => Some(parse(t, COLUMNS[21], line)?),
+        },
     })
 }
 

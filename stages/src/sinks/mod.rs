@@ -115,6 +115,7 @@ pub(crate) mod tests {
                 "high_residual: rms 0.412 µε, reduced chi2 1.07".into(),
                 "partial_crossing: axle 2, 35 % in the window; \"quoted\"".into(),
             ],
+            gap_end_s: None,
         };
         let b = VehicleRecord {
             event_id: 8,
@@ -127,6 +128,7 @@ pub(crate) mod tests {
             reduced_chi2: None,
             condition_number: f64::INFINITY,
             flags: vec![],
+            gap_end_s: Some(250.062_5),
             ..a.clone()
         };
         vec![a, b]

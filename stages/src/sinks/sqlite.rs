@@ -36,7 +36,8 @@ CREATE TABLE IF NOT EXISTS vehicle (
     vssb_speed_rms_rel REAL,
     fit_residual_rel REAL,
     flags TEXT NOT NULL,
-    class_code INTEGER NOT NULL DEFAULT 0
+    class_code INTEGER NOT NULL DEFAULT 0,
+    gap_end_s REAL
 );
 ";
 
@@ -73,19 +74,20 @@ impl SqliteSink {
         conn.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
         conn.pragma_update(None, "synchronous", "NORMAL").map_err(err)?;
         conn.execute_batch(SCHEMA).map_err(err)?;
-        // A database written before `class_code` existed gains the column (0 = unclassified).
-        let has_class: i64 = conn
-            .query_row(
-                "SELECT count(*) FROM pragma_table_info('vehicle') WHERE name = 'class_code'",
-                [],
-                |r| r.get(0),
-            )
-            .map_err(err)?;
-        if has_class == 0 {
-            conn.execute_batch(
-                "ALTER TABLE vehicle ADD COLUMN class_code INTEGER NOT NULL DEFAULT 0",
-            )
-            .map_err(err)?;
+        // A database written before a column existed gains it (class 0 = unclassified; no
+        // gap end = a vehicle).
+        for (name, decl) in [("class_code", "INTEGER NOT NULL DEFAULT 0"), ("gap_end_s", "REAL")] {
+            let has: i64 = conn
+                .query_row(
+                    "SELECT count(*) FROM pragma_table_info('vehicle') WHERE name = ?1",
+                    [name],
+                    |r| r.get(0),
+                )
+                .map_err(err)?;
+            if has == 0 {
+                conn.execute_batch(&format!("ALTER TABLE vehicle ADD COLUMN {name} {decl}"))
+                    .map_err(err)?;
+            }
         }
         let known: i64 =
             conn.query_row("SELECT count(*) FROM site", [], |r| r.get(0)).map_err(err)?;
@@ -122,9 +124,9 @@ impl RecordSink for SqliteSink {
                  lane, speed_mps, accel_mps2, axle_count, axle_offsets_m, spacings_m, is_group,
                  axle_weights_kn, gvw_kn, residual_rms_microstrain, reduced_chi2,
                  condition_number, cutoff_hz, vssb_speed_rms_rel, fit_residual_rel, flags,
-                 class_code)
+                 class_code, gap_end_s)
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                 ?17, ?18, ?19, ?20, ?21)",
+                 ?17, ?18, ?19, ?20, ?21, ?22)",
             )
             .map_err(err)?;
         st.execute(params![
@@ -149,6 +151,7 @@ impl RecordSink for SqliteSink {
             real(r.fit_residual_rel),
             json(&r.flags),
             r.class_code,
+            r.gap_end_s.map(real),
         ])
         .map_err(err)?;
         Ok(())
@@ -176,13 +179,14 @@ pub fn read(path: &Path) -> Result<Vec<VehicleRecord>, StageError> {
             "SELECT event_id, vehicle_index, event_start_sample, entry_time_s, lane, speed_mps,
              accel_mps2, axle_count, axle_offsets_m, spacings_m, is_group, axle_weights_kn,
              gvw_kn, residual_rms_microstrain, reduced_chi2, condition_number, cutoff_hz,
-             vssb_speed_rms_rel, fit_residual_rel, flags, class_code FROM vehicle ORDER BY id",
+             vssb_speed_rms_rel, fit_residual_rel, flags, class_code, gap_end_s FROM vehicle
+             ORDER BY id",
         )
         .map_err(err)?;
     let rows = st
         .query_map([], |row| {
-            let mut vals = Vec::with_capacity(21);
-            for i in 0..21 {
+            let mut vals = Vec::with_capacity(22);
+            for i in 0..22 {
                 vals.push(row.get::<_, rusqlite::types::Value>(i)?);
             }
             Ok(vals)
@@ -238,6 +242,10 @@ fn decode(vals: Vec<rusqlite::types::Value>) -> Result<VehicleRecord, String> {
         fit_residual_rel: from_value(next()?, "fit_residual_rel")?,
         flags: js(text(next()?, "flags")?, "flags")?,
         class_code: int(next()?, "class_code")? as u32,
+        gap_end_s: match next()? {
+            Value::Null => None,
+            v => Some(from_value(v, "gap_end_s")?),
+        },
     })
 }
 
