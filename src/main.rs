@@ -34,6 +34,8 @@ enum Command {
     Reprocess(cmd::reprocess::Args),
     /// Throughput and latency of the pipeline on a fixed, cached traffic scenario.
     Bench(cmd::bench::Args),
+    /// Hours of simulated traffic with random stage kills; the books at the end.
+    Soak(cmd::soak::Args),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Run(args) => cmd::run::run(&args),
         Command::Reprocess(args) => cmd::reprocess::run(&args),
         Command::Bench(args) => cmd::bench::run(&args),
+        Command::Soak(args) => cmd::soak::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -86,11 +86,12 @@ impl Default for BusConfig {
                 overflow: bp(500),
             },
             // Events are rare (≤ a few per second) and large; weigh holds some while it waits
-            // for their axles. The history (as deep as a reader's buffer) gives a reader
-            // restarted after a crash the events its predecessor had queued.
+            // for their axles. The history, as deep as a reader's buffer, gives a reader
+            // restarted after a crash every event its predecessor had queued (when the source
+            // can wait, the filter then waits for the new reader; live, events are sparse).
             event: Qos {
-                history_size: 16,
-                subscriber_buffer: 16,
+                history_size: 32,
+                subscriber_buffer: 32,
                 subscriber_max_borrowed: 8,
                 max_publishers: 2,
                 max_subscribers: 4,
@@ -99,7 +100,7 @@ impl Default for BusConfig {
             },
             axles: Qos {
                 history_size: 64,
-                subscriber_buffer: 64,
+                subscriber_buffer: 128,
                 subscriber_max_borrowed: 8,
                 max_publishers: 2,
                 max_subscribers: 4,

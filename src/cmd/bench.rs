@@ -143,6 +143,7 @@ fn plan(sc: &Scenario, args: &Args, in_process: bool, tag: &str) -> Result<Plan>
         duration: None,
         bus: run::bus_for(
             &Source::Replay(sc.recording.clone()),
+            0.0,
             format!("bwb{}{tag}_", std::process::id()),
         ),
         in_process,

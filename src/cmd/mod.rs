@@ -7,6 +7,7 @@ pub mod plot;
 pub mod reprocess;
 pub mod run;
 pub mod simulate;
+pub mod soak;
 
 use std::path::Path;
 

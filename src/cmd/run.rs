@@ -176,10 +176,12 @@ pub struct RawLogSelection {
 }
 
 impl Source {
-    /// Whether the source can wait for a slow stage (a file) rather than lose samples (a live
-    /// DAQ or simulation).
-    pub fn can_wait(&self) -> bool {
+    /// Whether the source can wait for a slow stage rather than lose samples: a file, or
+    /// the simulator flat out (`speed` 0: "as fast as the pipeline takes them"); not a live
+    /// DAQ or a paced simulation.
+    pub fn can_wait(&self, speed: f64) -> bool {
         matches!(self, Source::Replay(_) | Source::RawLog(_))
+            || (matches!(self, Source::Sim { .. }) && speed == 0.0)
     }
 
     /// The stage that runs this source.
@@ -280,7 +282,7 @@ pub fn run(args: &Args) -> Result<()> {
     if raw_log.is_some() && args.in_process {
         eprintln!("bwim run: --in-process writes no raw log");
     }
-    let bus = bus_for(&source, prefix);
+    let bus = bus_for(&source, args.speed, prefix);
     let plan = Plan {
         site_file,
         site,
@@ -409,7 +411,7 @@ fn common_args(plan: &Plan) -> Vec<OsString> {
         "--prefix".into(),
         plan.bus.prefix.clone().into(),
     ];
-    if plan.source.can_wait() {
+    if plan.source.can_wait(plan.speed) {
         args.extend([
             "--send-timeout-ms".into(),
             REPLAY_SEND_TIMEOUT.as_millis().to_string().into(),
@@ -423,11 +425,11 @@ fn common_args(plan: &Plan) -> Vec<OsString> {
 /// taking samples for this long (a dead one: the run fails on its exit anyway).
 pub const REPLAY_SEND_TIMEOUT: Duration = Duration::from_secs(60);
 
-/// The bus of a run of `source` on `prefix`: the default, with [`REPLAY_SEND_TIMEOUT`] when the
-/// source can wait.
-pub fn bus_for(source: &Source, prefix: String) -> BusConfig {
+/// The bus of a run of `source` at `speed` on `prefix`: the default, with
+/// [`REPLAY_SEND_TIMEOUT`] when the source can wait.
+pub fn bus_for(source: &Source, speed: f64, prefix: String) -> BusConfig {
     let bus = BusConfig::with_prefix(prefix);
-    if source.can_wait() { bus.with_send_timeout(REPLAY_SEND_TIMEOUT) } else { bus }
+    if source.can_wait(speed) { bus.with_send_timeout(REPLAY_SEND_TIMEOUT) } else { bus }
 }
 
 fn stage_exe(plan: &Plan, stage: &str) -> PathBuf {
@@ -637,6 +639,7 @@ fn report_not_weighed(plan: &Plan, spans: &[EventSpan], seen: &mut Seen) -> Resu
 /// stage's own command line plus what it needs to take over (see `bus/CONTRACT.md`, "Gaps").
 fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook {
     let config = plan.bus.clone();
+    let raw_log = plan.raw_log.clone();
     let base: Vec<ChildSpec> =
         ["filter", "identify", "weigh"].iter().map(|s| consumer_spec(plan, s)).collect();
     Box::new(move |crashed: &ChildSpec| {
@@ -668,6 +671,13 @@ fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook
                 push("--resume-after-sample", Some(after_sample));
                 if let Some(end) = p.raw_ended_at {
                     push("--input-ended-at", Some(end));
+                }
+                if let Some(dir) = &raw_log {
+                    spec.args.extend(["--raw-log".into(), dir.clone().into()]);
+                    if let Some((stream, epoch)) = p.raw_stream {
+                        let ids = format!("{stream}:{epoch}");
+                        spec.args.extend(["--raw-stream-epoch".into(), ids.into()]);
+                    }
                 }
             }
             "identify" => {
@@ -710,6 +720,12 @@ fn supervise_processes(
     if let Some(policy) = plan.restart {
         let stages: Vec<&str> = consumers.iter().map(|c| c.stage.as_str()).collect();
         sup.restart_on_crash(&stages, policy, respawn_hook(plan, progress));
+        // The raw service keeps no history: a source that can wait (a file, or the simulator
+        // flat out) is paused while the filter restarts rather than run on into the dead
+        // filter's queue. A live source keeps streaming (its samples are lost either way).
+        if plan.source.can_wait(plan.speed) {
+            sup.pause_while_restarting("filter", plan.source.stage());
+        }
     }
     let weigh_idx = consumers.iter().position(|c| c.stage == "weigh").map(|i| ids[i]);
     let others: Vec<&str> =

@@ -150,6 +150,9 @@ struct Restarts {
     policy: Restart,
     stages: Vec<String>,
     hook: RespawnHook,
+    /// (crashed stage, stage to pause): while the first is down, the second is stopped
+    /// (SIGSTOP) until the restart is READY (SIGCONT).
+    pause: Vec<(String, String)>,
 }
 
 /// The supervisor: children, their messages and the stop request.
@@ -161,6 +164,8 @@ pub struct Supervisor {
     /// Per child index: its back-off and the ends of its earlier incarnations.
     backoff: Vec<restart::BackOff>,
     past: Vec<Vec<ExitInfo>>,
+    /// Per child index: stopped by [`Supervisor::pause_while_restarting`].
+    paused: Vec<bool>,
     restarts: Option<Restarts>,
     /// A restart gave up, or failed to start: why.
     restart_failure: Option<String>,
@@ -192,6 +197,7 @@ impl Supervisor {
             children: Vec::new(),
             backoff: Vec::new(),
             past: Vec::new(),
+            paused: Vec::new(),
             restarts: None,
             restart_failure: None,
             stopping: false,
@@ -217,7 +223,49 @@ impl Supervisor {
     /// restart's spec.
     pub fn restart_on_crash(&mut self, stages: &[&str], policy: Restart, hook: RespawnHook) {
         let stages = stages.iter().map(|s| (*s).to_string()).collect();
-        self.restarts = Some(Restarts { policy, stages, hook });
+        self.restarts = Some(Restarts { policy, stages, hook, pause: Vec::new() });
+    }
+
+    /// While `crashed` is down and until its restart is READY, stop `paused` (SIGSTOP, then
+    /// SIGCONT): a source that can wait then does not run on into a dead reader's queue.
+    /// Needs [`Supervisor::restart_on_crash`] first.
+    pub fn pause_while_restarting(&mut self, crashed: &str, paused: &str) {
+        if let Some(r) = self.restarts.as_mut() {
+            r.pause.push((crashed.to_string(), paused.to_string()));
+        }
+    }
+
+    /// The stages to keep stopped now: those paired with a crashed stage not yet READY again.
+    fn paused_stages(&self) -> Vec<String> {
+        let Some(r) = &self.restarts else { return Vec::new() };
+        r.pause
+            .iter()
+            .filter(|(crashed, _)| {
+                self.children.iter().enumerate().any(|(i, c)| {
+                    &c.spec.stage == crashed && (self.crashed(i) || (!c.ready && c.alive()))
+                })
+            })
+            .map(|(_, p)| p.clone())
+            .collect()
+    }
+
+    /// Stops or continues the paused stages as [`Supervisor::paused_stages`] says.
+    fn apply_pauses(&mut self) {
+        if self.restarts.as_ref().is_none_or(|r| r.pause.is_empty()) {
+            return;
+        }
+        let want = if self.stopping { Vec::new() } else { self.paused_stages() };
+        for i in 0..self.children.len() {
+            let c = &self.children[i];
+            let stop = want.contains(&c.spec.stage);
+            if stop != self.paused[i] && c.alive() {
+                c.signal(if stop { libc::SIGSTOP } else { libc::SIGCONT });
+                if stop {
+                    eprintln!("bwim: {} paused while a stage restarts", c.spec.stage);
+                }
+                self.paused[i] = stop;
+            }
+        }
     }
 
     /// Restarts so far, per stage that had any (stage, count).
@@ -379,6 +427,7 @@ impl Supervisor {
             c.try_reap();
         }
         self.restart_crashed();
+        self.apply_pauses();
     }
 
     /// A failed child, described.
@@ -414,6 +463,7 @@ impl Supervisor {
             self.children.push(Running::spawn(spec, i, self.tx.clone())?);
             self.backoff.push(restart::BackOff::default());
             self.past.push(Vec::new());
+            self.paused.push(false);
             started.push(i);
         }
         let deadline = Instant::now() + self.settings.ready_timeout;
@@ -547,6 +597,7 @@ impl Supervisor {
         for b in &mut self.backoff {
             b.due = None;
         }
+        self.apply_pauses(); // a stopped child would not act on SIGTERM
         self.signal(&[], libc::SIGTERM);
         if self.wait_exit(self.settings.stop_timeout) {
             return Vec::new();

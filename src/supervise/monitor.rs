@@ -86,6 +86,8 @@ pub struct Progress {
     pub last_outcome: Option<u64>,
     /// The end of stream seen on **raw**: one past the last sample.
     pub raw_ended_at: Option<u64>,
+    /// Stream id and epoch of the last raw block seen.
+    pub raw_stream: Option<(u32, u32)>,
     /// The end of stream was seen on **event**.
     pub event_ended: bool,
     /// The end of stream was seen on **axles**.
@@ -129,6 +131,7 @@ impl Progress {
             first_raw_sample: self.first_raw_sample,
             last_outcome: self.last_outcome,
             raw_ended_at: self.raw_ended_at,
+            raw_stream: self.raw_stream,
             event_ended: self.event_ended,
             axles_ended: self.axles_ended,
             last_identified: self.last_identified,
@@ -144,6 +147,13 @@ impl Progress {
 
     /// Where a restarted filter stage takes over: the next event id and the sample up to
     /// which the stream was searched (the end of the last event, else the first raw sample).
+    ///
+    /// Always after the last event seen, with new ids: the events the dead filter had sent
+    /// that its readers had not yet taken either still reach them or are lost with its
+    /// shared memory (both happen, depending on when iceoryx2 cleans the dead node) and then
+    /// become `NOT_IDENTIFIED` gaps. Searching them again under their old ids was tried: an
+    /// old window that still reached identify was then joined with a new window of the same
+    /// id (wrong weights); under new ids they would be counted twice.
     pub fn filter_resume(&self) -> (u64, u64) {
         match self.last_event {
             Some(e) => (e.event_id + 1, e.first_sample + e.samples),
@@ -364,6 +374,7 @@ where
         if watch.events {
             with_progress(books, |p| {
                 p.first_raw_sample.get_or_insert(h.first_sample);
+                p.raw_stream = Some((h.stream_id, h.epoch));
             });
         }
         let mut s = seen.borrow_mut();

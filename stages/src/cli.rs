@@ -107,6 +107,20 @@ pub struct FilterArgs {
     /// end of stream and exit.
     #[arg(long, requires = "first_event_id")]
     input_ended_at: Option<u64>,
+    /// With --first-event-id: the raw log the source writes; the samples after
+    /// --resume-after-sample that the live stream no longer has are read from it.
+    #[arg(long, requires = "first_event_id")]
+    raw_log: Option<PathBuf>,
+    /// With --raw-log and --input-ended-at: the stream id and epoch (`STREAM:EPOCH`) of the
+    /// raw stream, which no live block tells this stage.
+    #[arg(long, requires = "raw_log", value_parser = parse_stream_epoch)]
+    raw_stream_epoch: Option<(u32, u32)>,
+}
+
+fn parse_stream_epoch(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (a, b) = s.split_once(':').ok_or_else(|| format!("{s:?}: expected STREAM:EPOCH"))?;
+    let n = |v: &str| v.parse::<u32>().map_err(|e| format!("{s:?}: {v:?}: {e}"));
+    Ok((n(a)?, n(b)?))
 }
 
 /// `bwim-identify`.
@@ -170,6 +184,8 @@ pub fn filter_main() -> ExitCode {
                     first_event_id,
                     after_sample,
                     input_ended_at: args.input_ended_at,
+                    raw_log: args.raw_log.clone(),
+                    raw_stream_epoch: args.raw_stream_epoch,
                 }),
                 _ => None,
             };

@@ -235,6 +235,7 @@ pub fn gap_flag(reason: u32) -> &'static str {
         gap_reason::NOT_FILTERED => "gap: not searched for vehicles (the filter stage was down)",
         gap_reason::NOT_IDENTIFIED => "gap: not identified (the identify stage was down)",
         gap_reason::NOT_WEIGHED => "gap: not weighed (the weigh stage was down)",
+        gap_reason::SAMPLES_MISSING => "gap: raw samples missing (dropped before the filter)",
         _ => "gap",
     }
 }

@@ -67,7 +67,7 @@ pub struct FilterReport {
 
 /// Where a restarted filter stage takes over (given by the supervisor, see
 /// `bus/CONTRACT.md`, "Gaps").
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Resume {
     /// Id of the first event (one past the last event published before the crash).
     pub first_event_id: u64,
@@ -78,6 +78,12 @@ pub struct Resume {
     /// come. The stage reports the span after `after_sample` as a gap, sends the end of
     /// stream and ends.
     pub input_ended_at: Option<u64>,
+    /// The raw log the source writes: the samples the crashed stage had not searched are
+    /// read from it (as far as it holds them) before the live blocks.
+    pub raw_log: Option<std::path::PathBuf>,
+    /// Stream id and epoch of the raw stream, for the catch-up of a stage restarted after the
+    /// stream's end (no live block tells them).
+    pub raw_stream_epoch: Option<(u32, u32)>,
 }
 
 /// The filter stage's state between blocks.
@@ -124,23 +130,29 @@ impl FilterState {
         Ok(s)
     }
 
-    /// Sends the `GAP` header of a restarted stage before its first block (see [`Resume`]).
-    fn announce_gap<S: Service>(&mut self, h: &RawHeader, out: &EventPublisher<S>, t_in: u64) {
-        let Some(r) = self.resume.take() else { return };
-        if h.first_sample <= r.after_sample {
-            return;
-        }
-        let span = h.first_sample - r.after_sample;
+    /// Sends a `GAP` header: samples `[from, to)` of the stream of `h` were not searched
+    /// (`missing`: they never came, else this stage was down).
+    fn send_gap<S: Service>(
+        &mut self,
+        from: u64,
+        to: u64,
+        h: &RawHeader,
+        missing: bool,
+        out: &EventPublisher<S>,
+        t_in: u64,
+    ) {
+        let why = if missing { "raw samples missing" } else { "restarted" };
         let id = self.detector.next_id();
-        let mut g = gap_header(id, r.after_sample, span, h);
+        let mut g = gap_header(id, from, to - from, h);
+        if missing {
+            g.flags |= bwim_bus::event_flags::SAMPLE_GAP;
+        }
         g.trace = h.trace;
         g.trace.set_in(Stage::Filter, t_in);
         g.trace.set_out(Stage::Filter, clock::monotonic_ns());
         log_warn!(
-            "restarted: samples {}..{} ({:.1} s) were not searched; gap event {id} sent",
-            r.after_sample,
-            h.first_sample,
-            span as f64 / h.sample_rate_hz
+            "{why}: samples {from}..{to} ({:.1} s) were not searched; gap event {id} sent",
+            (to - from) as f64 / h.sample_rate_hz
         );
         if let Err(e) = out.send_slice(&g, &[]) {
             self.report.undelivered += 1;
@@ -149,6 +161,90 @@ impl FilterState {
         self.report.gaps += 1;
         self.detector.set_next_id(id + 1);
         self.next_event_id = id + 1;
+    }
+
+    /// Before the first block of a restarted stage (see [`Resume`]): the samples between
+    /// where the crashed stage stopped and this block are searched from the raw log if there
+    /// is one, and whatever neither the log nor the bus gives is reported as a gap.
+    fn take_over<S: Service>(&mut self, h: &RawHeader, out: &EventPublisher<S>, t_in: u64) {
+        let Some(r) = self.resume.take() else { return };
+        let mut pos = r.after_sample;
+        if h.first_sample <= pos {
+            return;
+        }
+        if let Some(dir) = &r.raw_log {
+            pos = self.catch_up(dir, pos, h, out, t_in);
+        }
+        if h.first_sample > pos {
+            self.send_gap(pos, h.first_sample, h, false, out, t_in);
+        }
+    }
+
+    /// Feeds the raw log's samples `[from, h.first_sample)` of `h`'s epoch to the detector;
+    /// returns the sample reached (where a gap in the log, if any, starts).
+    fn catch_up<S: Service>(
+        &mut self,
+        dir: &std::path::Path,
+        from: u64,
+        h: &RawHeader,
+        out: &EventPublisher<S>,
+        t_in: u64,
+    ) -> u64 {
+        let reader = match bwim_rawlog::RawLogReader::open(dir) {
+            Ok(r) => r,
+            Err(e) => {
+                log_warn!("restarted: raw log {} unreadable ({e}): no catch-up", dir.display());
+                return from;
+            }
+        };
+        let channels = self.site.channels.len();
+        let query = bwim_rawlog::Query::sample_index(from, h.first_sample).with_epoch(h.epoch);
+        let mut pos = from;
+        let mut blocks = 0u64;
+        for b in reader.query(query) {
+            let m = b.meta;
+            if m.stream_id != h.stream_id || m.channels as usize != channels {
+                continue;
+            }
+            if m.end_sample() <= pos {
+                continue; // before the span
+            }
+            if m.first_sample > pos {
+                log_warn!("restarted: the raw log has no samples {pos}..{}", m.first_sample);
+                break; // a hole in the log: the caller reports what is left as a gap
+            }
+            let skip = usize::try_from(pos - m.first_sample).unwrap_or(usize::MAX);
+            let end = m.end_sample().min(h.first_sample);
+            let take = usize::try_from(end - pos).unwrap_or(0);
+            let Some(values) = b.samples.get(skip * channels..(skip + take) * channels) else {
+                log_warn!("restarted: raw log block at {} is short", m.first_sample);
+                break;
+            };
+            if let Err(e) = self.detector.push_block(pos, values, &mut self.events) {
+                log_warn!("restarted: raw log samples from {pos}: {e}");
+                break;
+            }
+            self.traces.push_back((end, h.trace));
+            if self.traces.len() > TRACE_RING {
+                self.traces.pop_front();
+            }
+            self.report.samples += take as u64;
+            blocks += 1;
+            pos = end;
+            if !self.events.is_empty() {
+                self.publish(out, t_in);
+            }
+            if pos >= h.first_sample {
+                break;
+            }
+        }
+        if pos > from {
+            log_info!(
+                "restarted: samples {from}..{pos} ({:.1} s, {blocks} blocks) searched from the raw log",
+                (pos - from) as f64 / h.sample_rate_hz
+            );
+        }
+        pos
     }
 
     /// What was done so far.
@@ -198,9 +294,21 @@ impl FilterState {
     pub fn end_without_input<S: Service>(&mut self, end: u64, fs: f64, out: &EventPublisher<S>) {
         let t_in = clock::monotonic_ns();
         let channels = self.site.channels.len() as u32;
-        let eos =
+        let mut eos =
             RawHeader { first_sample: end, sample_rate_hz: fs, channels, ..RawHeader::default() };
-        self.announce_gap(&eos, out, t_in);
+        match self.resume.as_ref().and_then(|r| r.raw_stream_epoch) {
+            Some((stream, epoch)) => (eos.stream_id, eos.epoch) = (stream, epoch),
+            // Without the stream's id and epoch the raw log cannot be read.
+            None => {
+                if let Some(r) = self.resume.as_mut() {
+                    r.raw_log = None;
+                }
+            }
+        }
+        self.take_over(&eos, out, t_in);
+        // What the catch-up left open ends with the stream.
+        self.detector.flush(&mut self.events);
+        self.publish(out, t_in);
         let mut h = end_of_stream_header(self.next_event_id, channels, fs);
         h.trace.set_in(Stage::Filter, t_in);
         h.trace.set_out(Stage::Filter, clock::monotonic_ns());
@@ -253,7 +361,14 @@ impl FilterState {
         }
         self.next_sequence = h.sequence + 1;
         if !h.is_end_of_stream() {
-            self.announce_gap(h, out, t_in);
+            self.take_over(h, out, t_in);
+            // Samples lost upstream (a DAQ that dropped them, a send that timed out): the
+            // detector closes any open event at the jump; the span is reported.
+            if let Some(next) = self.detector.next_sample()
+                && h.first_sample > next
+            {
+                self.send_gap(next, h.first_sample, h, true, out, t_in);
+            }
         }
         if h.first_sample_wall_ns != 0 {
             self.wall0_ns = h
@@ -324,12 +439,12 @@ where
     let input = raw.subscriber()?;
     input.update_connections()?;
     let output = ev.publisher()?;
-    let mut state = match resume {
+    let mut state = match resume.clone() {
         Some(r) => FilterState::resuming(site, r)?,
         None => FilterState::new(site)?,
     };
     ready();
-    if let Some(end) = resume.and_then(|r| r.input_ended_at) {
+    if let Some(end) = resume.as_ref().and_then(|r| r.input_ended_at) {
         state.end_without_input(end, site.sample_rate_hz, &output);
         linger_serving(&node, || ev.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
         let mut report = state.report.clone();

@@ -185,7 +185,12 @@ impl WeighState {
         if h.flags & event_flags::GAP != 0 {
             self.axles.remove(&h.event_id);
             self.report.events += 1;
-            self.gap(h, gap_reason::NOT_FILTERED, out);
+            let reason = if h.flags & event_flags::SAMPLE_GAP != 0 {
+                gap_reason::SAMPLES_MISSING
+            } else {
+                gap_reason::NOT_FILTERED
+            };
+            self.gap(h, reason, out);
             return Flow::Continue;
         }
         let prepared = match EventView::new(h, data, self.channels) {

@@ -42,7 +42,8 @@ pub mod event_flags {
     pub const SPIKES: u32 = 1 << 10;
     /// Not an event window: the samples `[first_sample, first_sample + samples)` were not
     /// searched for vehicles (the filter stage restarted after a crash and this span passed
-    /// while it was down). No payload: `channels` is 0.
+    /// while it was down; with `SAMPLE_GAP`: they never reached it). No payload: `channels`
+    /// is 0.
     pub const GAP: u32 = 1 << 11;
 }
 

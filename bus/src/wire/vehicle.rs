@@ -39,6 +39,9 @@ pub mod gap_reason {
     pub const NOT_IDENTIFIED: u32 = 2;
     /// The event never reached the weigh stage (it was down), found by the supervisor.
     pub const NOT_WEIGHED: u32 = 3;
+    /// Raw samples never reached the filter stage (a DAQ that dropped them, a send that timed
+    /// out under back-pressure): a filter `GAP | SAMPLE_GAP` event.
+    pub const SAMPLES_MISSING: u32 = 4;
 }
 
 /// One weighed vehicle.

@@ -1,0 +1,446 @@
+//! `bwim soak`: hours of simulated traffic through the multi-process pipeline as fast as it
+//! goes, killing a random stage now and then, and the books at the end.
+//!
+//! The traffic is `bwim run --source sim`'s (the acquire simulator's generator, same seed,
+//! flow and lead-in), so the soak knows every vehicle that went in without a truth file: it
+//! regenerates the list here. Every `--kill-every` seconds (wall clock, ±50 % at random) a
+//! thread SIGKILLs one of filter, identify and weigh, chosen at random; `bwim run`'s supervisor
+//! restarts it ([`crate::supervise::restart`]). The same thread samples every stage's memory
+//! (`VmRSS`, `VmHWM` in `/proc/<pid>/status`) every few seconds.
+//!
+//! At the end, each true vehicle is either *matched* (a vehicle record in its lane whose entry
+//! time is within 2 s, the `bwim eval` rule), *in a gap* (its crossing overlaps a gap record's
+//! span, ± the detector's margins), or *missed*; `vehicles_in = matched + in_gap + missed`.
+//! Missed vehicles are the identification's misses (vehicles merged into a neighbour's event),
+//! which a clean run of the same traffic has too: compare with `--kill-every 0`.
+//! Memory growth per stage is that of its longest-lived process (a restarted stage starts
+//! afresh), from its first sample after `--warm-up` to its last; `rss_growth_pct` is the
+//! largest. Shared-memory files of the run's prefix left after it are counted.
+//!
+//! The acquire simulator writes the raw log (in the run directory, removed at the end unless
+//! `--keep-raw-log`): a restarted filter reads from it what its killed predecessor had not
+//! searched. Flat out (`--speed 0`) the source is paused while the filter restarts.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use bwim_bus::{VehicleRecord, vehicle_flags};
+use bwim_sim::traffic::{TrafficConfig, TrafficGenerator, VehicleSpec};
+use rand::rngs::ChaCha8Rng;
+use rand::{RngExt, SeedableRng};
+use serde_json::{Value, json};
+
+use super::run::{self, Plan, Source};
+use crate::supervise::{self, cleanup};
+
+/// Options of `bwim soak`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Simulated hours of traffic (300 vehicles per hour per lane).
+    #[arg(long, default_value_t = 24.0)]
+    pub hours: f64,
+    /// Kill a random stage (filter, identify or weigh) about every this many wall-clock
+    /// seconds (±50 %); 0 = never.
+    #[arg(long, default_value_t = 120.0)]
+    pub kill_every: f64,
+    /// Seed of the traffic and of the kills.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Pace: 0 = as fast as the pipeline goes, 1 = real time.
+    #[arg(long, default_value_t = 0.0)]
+    pub speed: f64,
+    /// Memory is sampled from this long (s) after a stage process started.
+    #[arg(long, default_value_t = 30.0)]
+    pub warm_up: f64,
+    /// Site file; default: the built-in simulated bridge.
+    #[arg(long)]
+    pub site: Option<PathBuf>,
+    /// Write the records here too (.jsonl, .csv or .sqlite).
+    #[arg(long)]
+    pub records: Vec<PathBuf>,
+    /// Write the figures here (JSON).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// iceoryx2 prefix (default: unique).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Directory for the site files, the latency file and the raw log.
+    #[arg(long)]
+    pub run_dir: Option<PathBuf>,
+    /// Write no raw log (a restarted filter then cannot catch up from it: what its dead
+    /// predecessor had queued is a gap).
+    #[arg(long)]
+    pub no_raw_log: bool,
+    /// Keep the raw log after the soak (default: removed, it holds the whole soak).
+    #[arg(long)]
+    pub keep_raw_log: bool,
+}
+
+/// The consumer stages the soak kills.
+const TARGETS: [&str; 3] = ["filter", "identify", "weigh"];
+
+/// Pids of the live processes running `bwim-<stage>` with `--prefix prefix`.
+fn stage_pids(stage: &str, prefix: &str) -> Vec<i32> {
+    let exe = format!("bwim-{stage}");
+    let Ok(dir) = std::fs::read_dir("/proc") else { return Vec::new() };
+    let mut out = Vec::new();
+    for e in dir.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
+        let Ok(cmd) = std::fs::read(format!("/proc/{pid}/cmdline")) else { continue };
+        let mut args = cmd.split(|b| *b == 0);
+        let is_stage = args.next().is_some_and(|a| a.ends_with(exe.as_bytes()));
+        if is_stage && args.any(|a| a == prefix.as_bytes()) {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+/// `VmRSS` and `VmHWM` of a process (kB).
+fn memory_kb(pid: i32) -> Option<(u64, u64)> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.split_whitespace().next())
+            .and_then(|v| v.parse::<u64>().ok())
+    };
+    Some((field("VmRSS:")?, field("VmHWM:")?))
+}
+
+/// Memory of one process of a stage.
+#[derive(Debug, Clone, Copy)]
+struct ProcessMemory {
+    started: Instant,
+    first_kb: Option<u64>,
+    last_kb: u64,
+    peak_kb: u64,
+    last_seen: Instant,
+}
+
+/// What the chaos thread did and saw.
+#[derive(Debug, Default)]
+struct Chaos {
+    kills: BTreeMap<String, u64>,
+    memory: BTreeMap<String, BTreeMap<i32, ProcessMemory>>,
+}
+
+fn chaos(prefix: &str, kill_every: f64, warm_up: Duration, seed: u64, stop: &AtomicBool) -> Chaos {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c4a0_5000_0001);
+    let mut c = Chaos::default();
+    let next_kill = |rng: &mut ChaCha8Rng| {
+        (kill_every > 0.0).then(|| {
+            Instant::now() + Duration::from_secs_f64(kill_every * rng.random_range(0.5..1.5))
+        })
+    };
+    let mut kill_at = next_kill(&mut rng);
+    let mut sampled = Instant::now() - Duration::from_secs(60);
+    while !stop.load(Ordering::SeqCst) {
+        std::thread::sleep(Duration::from_millis(100));
+        let now = Instant::now();
+        if now.duration_since(sampled) >= Duration::from_secs(2) {
+            sampled = now;
+            for stage in TARGETS {
+                for pid in stage_pids(stage, prefix) {
+                    let Some((rss, hwm)) = memory_kb(pid) else { continue };
+                    let m = c.memory.entry(stage.into()).or_default().entry(pid).or_insert(
+                        ProcessMemory {
+                            started: now,
+                            first_kb: None,
+                            last_kb: rss,
+                            peak_kb: hwm,
+                            last_seen: now,
+                        },
+                    );
+                    if m.first_kb.is_none() && now.duration_since(m.started) >= warm_up {
+                        m.first_kb = Some(rss);
+                    }
+                    m.last_kb = rss;
+                    m.peak_kb = m.peak_kb.max(hwm);
+                    m.last_seen = now;
+                }
+            }
+        }
+        if kill_at.is_some_and(|t| now >= t) {
+            let stage = TARGETS[rng.random_range(0..TARGETS.len())];
+            let pids = stage_pids(stage, prefix);
+            for &pid in &pids {
+                // SAFETY: kill has no memory effects; the pid runs a stage of this soak.
+                unsafe {
+                    libc::kill(pid, libc::SIGKILL);
+                }
+            }
+            if !pids.is_empty() {
+                eprintln!("bwim soak: SIGKILL to {stage} (pid {pids:?})");
+                *c.kills.entry(stage.into()).or_default() += 1;
+            }
+            kill_at = next_kill(&mut rng);
+        }
+    }
+    c
+}
+
+/// The vehicles `bwim-acquire sim --vehicles N --seed SEED` streams for `hours` of traffic.
+fn traffic(site: &bwim_site::Site, seed: u64, hours: f64) -> Result<Vec<VehicleSpec>> {
+    let lead_in = bwim_acquire::sim_source::default_lead_in(site);
+    let config = TrafficConfig { start_s: lead_in, ..TrafficConfig::default() };
+    let lanes: Vec<(u32, f64)> = site.lanes.iter().map(|l| (l.id, l.centre_y_m)).collect();
+    let generator = TrafficGenerator::new(config, &lanes, seed)
+        .map_err(|e| anyhow::anyhow!("traffic: {}", e.0))?;
+    let end = lead_in + hours * 3600.0;
+    Ok(generator.take_while(|v| v.entry_time_s < end).collect())
+}
+
+/// How the true vehicles came out.
+#[derive(Debug, Default, PartialEq, Eq)]
+struct Books {
+    matched: usize,
+    in_gap: usize,
+    missed: usize,
+    phantoms: usize,
+}
+
+/// Matches the true vehicles to the vehicle records (lane and entry within 2 s, each record
+/// once) and to the gap spans (a crossing overlapping a gap ± `margin_s`).
+fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin_s: f64) -> Books {
+    let mut vehicles: Vec<&VehicleRecord> = records
+        .iter()
+        .filter(|r| r.flags & (vehicle_flags::GAP | vehicle_flags::EVENT_DONE) == 0)
+        .collect();
+    vehicles.sort_by(|a, b| a.t0_s.total_cmp(&b.t0_s));
+    let gaps: Vec<(f64, f64)> = records
+        .iter()
+        .filter(|r| r.flags & vehicle_flags::GAP != 0)
+        .map(|r| (r.t0_s - margin_s, r.axle_times_s[0] + margin_s))
+        .collect();
+    let mut used = vec![false; vehicles.len()];
+    let mut b = Books::default();
+    for t in truth {
+        let lo = vehicles.partition_point(|r| r.t0_s < t.entry_time_s - 2.0);
+        let best = (lo..vehicles.len())
+            .take_while(|&i| vehicles[i].t0_s <= t.entry_time_s + 2.0)
+            .filter(|&i| !used[i] && vehicles[i].lane == t.lane)
+            .min_by(|&i, &j| {
+                let d = |k: usize| (vehicles[k].t0_s - t.entry_time_s).abs();
+                d(i).total_cmp(&d(j))
+            });
+        if let Some(i) = best {
+            used[i] = true;
+            b.matched += 1;
+            continue;
+        }
+        let exit = t.time_at_m(length_m + t.truck.model().length_m()).unwrap_or(t.entry_time_s);
+        if gaps.iter().any(|&(a, z)| t.entry_time_s < z && exit > a) {
+            b.in_gap += 1;
+        } else {
+            b.missed += 1;
+        }
+    }
+    b.phantoms = used.iter().filter(|u| !**u).count();
+    b
+}
+
+/// Runs `bwim soak`.
+pub fn run(args: &Args) -> Result<()> {
+    if !(args.hours.is_finite() && args.hours > 0.0) {
+        bail!("--hours must be > 0, got {}", args.hours);
+    }
+    if !(args.kill_every.is_finite() && args.kill_every >= 0.0) {
+        bail!("--kill-every must be ≥ 0 s (0 = never), got {}", args.kill_every);
+    }
+    if !(args.warm_up.is_finite() && args.warm_up >= 0.0) {
+        bail!("--warm-up must be ≥ 0 s, got {}", args.warm_up);
+    }
+    supervise::signals::block().context("blocking signals")?;
+    run::quiet_iceoryx();
+    let prefix = args.prefix.clone().unwrap_or_else(|| format!("bws{}_", std::process::id()));
+    let run_dir = args.run_dir.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("bwim-soak-{}", prefix.trim_end_matches('_')))
+    });
+    std::fs::create_dir_all(&run_dir)
+        .with_context(|| format!("creating run directory {}", run_dir.display()))?;
+    let (site_file, site) = run::site_for_stages(args.site.as_deref(), &run_dir)?;
+    let truth = traffic(&site, args.seed, args.hours)?;
+    if truth.is_empty() {
+        bail!("{} h of traffic hold no vehicle", args.hours);
+    }
+    let length_m = bwim_sim::BridgeModel::from_site(&site).context("bridge model")?.length_m();
+    let source = Source::Sim { vehicles: Some(truth.len() as u64), seed: args.seed, lead_in: None };
+    eprintln!(
+        "bwim soak: {} vehicles, {:.1} h of traffic, a random stage killed about every {} s",
+        truth.len(),
+        args.hours,
+        args.kill_every
+    );
+    let plan = Plan {
+        site_file,
+        site: site.clone(),
+        bus: run::bus_for(&source, args.speed, prefix.clone()),
+        source,
+        speed: args.speed,
+        block_frames: None,
+        records: args.records.clone(),
+        external: Vec::new(),
+        external_timeout: Duration::from_secs(10),
+        duration: None,
+        in_process: false,
+        keep_records: true,
+        watch_raw: true,
+        raw_log: (!args.no_raw_log).then(|| run_dir.join("bwim-raw")),
+        bin_dir: run::bin_dir()?,
+        restart: Some(supervise::Restart::default()),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let thread = {
+        let (prefix, stop) = (prefix.clone(), stop.clone());
+        let (every, warm_up, seed) =
+            (args.kill_every, Duration::from_secs_f64(args.warm_up), args.seed);
+        std::thread::Builder::new()
+            .name("bwim-soak-chaos".into())
+            .spawn(move || chaos(&prefix, every, warm_up, seed, &stop))
+            .context("starting the chaos thread")?
+    };
+    let t0 = Instant::now();
+    let report = run::execute(&plan);
+    stop.store(true, Ordering::SeqCst);
+    let chaos = thread.join().map_err(|_| anyhow::anyhow!("the chaos thread panicked"))?;
+    if let Some(dir) = plan.raw_log.as_ref().filter(|_| !args.keep_raw_log)
+        && let Err(e) = std::fs::remove_dir_all(dir)
+    {
+        eprintln!("bwim soak: could not remove the raw log {}: {e}", dir.display());
+    }
+    let report = report?;
+    let wall = t0.elapsed().as_secs_f64();
+    let shm_left = cleanup::leftovers(&prefix).len();
+    let margin = site.detection.pre_trigger_s.max(site.detection.post_trigger_s) + 1.0;
+    let b = books(&truth, length_m, &report.seen.records, margin);
+    let figures = summary(args, &truth, &report, &chaos, &b, wall, shm_left);
+    println!("{}", serde_json::to_string_pretty(&figures).context("serialising the figures")?);
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&figures)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    match report.outcome {
+        supervise::Outcome::Failed(why) => bail!("the pipeline failed: {why}"),
+        _ => Ok(()),
+    }
+}
+
+fn summary(
+    args: &Args,
+    truth: &[VehicleSpec],
+    report: &run::Report,
+    chaos: &Chaos,
+    b: &Books,
+    wall: f64,
+    shm_left: usize,
+) -> Value {
+    let seen = &report.seen;
+    let mut reasons: BTreeMap<String, u64> = BTreeMap::new();
+    for r in seen.records.iter().filter(|r| r.flags & vehicle_flags::GAP != 0) {
+        let flag = bwim_stages::convert::gap_flag(r.vehicle_index);
+        *reasons.entry(flag.trim_start_matches("gap: ").to_string()).or_default() += 1;
+    }
+    let mut memory = serde_json::Map::new();
+    let mut growth_max: Option<f64> = None;
+    for (stage, procs) in &chaos.memory {
+        let longest = procs
+            .values()
+            .filter(|m| m.first_kb.is_some())
+            .max_by_key(|m| m.last_seen.duration_since(m.started));
+        let peak = procs.values().map(|m| m.peak_kb).max().unwrap_or(0);
+        let (start, end) = longest.map_or((None, None), |m| (m.first_kb, Some(m.last_kb)));
+        let growth = match (start, end) {
+            (Some(s), Some(e)) if s > 0 => Some((e as f64 - s as f64) / s as f64 * 100.0),
+            _ => None,
+        };
+        if let Some(g) = growth {
+            growth_max = Some(growth_max.map_or(g, |m: f64| m.max(g)));
+        }
+        memory.insert(
+            stage.clone(),
+            json!({
+                "processes": procs.len(),
+                "rss_start_kb": start,
+                "rss_end_kb": end,
+                "peak_rss_kb": peak,
+                "rss_growth_pct": growth,
+                "longest_process_s": longest.map(|m| m.last_seen.duration_since(m.started).as_secs_f64()),
+            }),
+        );
+    }
+    let signal_s =
+        if seen.raw_rate_hz > 0.0 { seen.raw_frames as f64 / seen.raw_rate_hz } else { 0.0 };
+    json!({
+        "hours": args.hours,
+        "seed": args.seed,
+        "kill_every_s": args.kill_every,
+        "outcome": format!("{:?}", report.outcome),
+        "wall_s": wall,
+        "signal_s": signal_s,
+        "x_realtime": if wall > 0.0 { signal_s / wall } else { 0.0 },
+        "vehicles_in": truth.len(),
+        "records_out": seen.vehicles,
+        "gaps": seen.gap_records,
+        "gap_reasons": reasons,
+        "events_not_weighed_found_at_end": report.not_weighed.len(),
+        "events_done_without_vehicle": seen.events_done,
+        "matched": b.matched,
+        "in_gap": b.in_gap,
+        "missed": b.missed,
+        "phantom_records": b.phantoms,
+        "counts_add_up": b.matched + b.in_gap + b.missed == truth.len(),
+        "kills": chaos.kills,
+        "restarts": report.restarts.iter().cloned().collect::<BTreeMap<String, u32>>(),
+        "memory": memory,
+        "rss_growth_pct": growth_max,
+        "shm_files_left": shm_left,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bwim_sim::vehicle::TruckKind;
+
+    fn spec(entry: f64, lane: u32) -> VehicleSpec {
+        VehicleSpec {
+            id: 0,
+            truck: TruckKind::TwoAxle,
+            lane,
+            lateral_y_m: 0.0,
+            speed_mps: 20.0,
+            accel_mps2: 0.0,
+            entry_time_s: entry,
+        }
+    }
+
+    fn record(t0: f64, lane: u32, flags: u32, end: f64) -> VehicleRecord {
+        let mut r = VehicleRecord { t0_s: t0, lane, flags, ..VehicleRecord::default() };
+        r.axle_times_s[0] = end;
+        r
+    }
+
+    #[test]
+    fn every_true_vehicle_is_matched_in_a_gap_or_missed_once() {
+        let truth = [spec(10.0, 1), spec(10.5, 2), spec(50.0, 1), spec(90.0, 1), spec(200.0, 2)];
+        let records = [
+            record(10.2, 1, 0, 0.0),
+            record(10.4, 2, 0, 0.0),
+            // The same vehicle twice: one match, one phantom.
+            record(199.5, 2, 0, 0.0),
+            record(200.3, 2, 0, 0.0),
+            // A gap from 45 to 48 s: the vehicle entering at 50 s is still on the bridge
+            // within the margin; the one at 90 s is missed.
+            record(45.0, 0, vehicle_flags::GAP, 48.0),
+            record(300.0, 0, vehicle_flags::EVENT_DONE, 0.0),
+        ];
+        let b = books(&truth, 30.0, &records, 3.0);
+        assert_eq!(b, Books { matched: 3, in_gap: 1, missed: 1, phantoms: 1 });
+    }
+}
