@@ -84,3 +84,37 @@ fn a_damaged_record_is_skipped_and_the_rest_processed() {
         assert!(!b.is_empty() && b.len() <= a.len() + 1, "{} live, {} again", a.len(), b.len());
     });
 }
+
+#[test]
+fn one_event_is_reprocessed_by_its_id() {
+    watchdog("rpe", WATCHDOG_S, |ctx| {
+        let (live, log) = live_run(ctx);
+        let a = read_jsonl(&live);
+        let target = a.last().expect("a live record");
+        let id = target.event_id.to_string();
+        let again = ctx.path("event.jsonl");
+        let out = reprocess(ctx, &log, &again, &["--event", &id, "--event-records", &s(&live)]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("event {id} of")), "{err}");
+        let b = read_jsonl(&again);
+        // Every vehicle of that event comes out again, at the same time with the same axles.
+        for v in a.iter().filter(|r| r.event_id == target.event_id) {
+            assert!(
+                b.iter().any(|r| (r.entry_time_s - v.entry_time_s).abs() < 0.05
+                    && r.axle_count == v.axle_count
+                    && r.lane == v.lane),
+                "vehicle at {:.2} s of event {id} not reprocessed: {b:?}",
+                v.entry_time_s
+            );
+        }
+        // An id the file does not hold is refused, naming the ones it does.
+        let mut c = ctx.command(env!("CARGO_BIN_EXE_bwim"));
+        c.args(["reprocess", &s(&log), "--prefix", &ctx.prefix, "--quiet"]);
+        c.args(["--run-dir", &s(&ctx.path("rerun3")), "--event", "999"]);
+        c.args(["--event-records", &s(&live)]);
+        let out = ctx.output(&mut c);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "an unknown event must fail");
+        assert!(err.contains("event 999 is not in"), "{err}");
+    });
+}

@@ -211,3 +211,43 @@ fn a_tree_killed_with_sigkill_starts_again_on_the_same_prefix() {
         assert!(prefix_files(&ctx.prefix).is_empty(), "{:?}", prefix_files(&ctx.prefix));
     });
 }
+
+#[test]
+fn a_stage_whose_upstream_is_silent_says_so() {
+    use std::io::{BufRead, BufReader};
+    watchdog("rss", WATCHDOG_S, |ctx| {
+        let out = ctx.path("sim");
+        ctx.bwim(&["simulate", "--out", out.to_str().unwrap(), "--traffic", "1", "--no-csv"]);
+        let site = out.join("site.toml");
+        // A filter with no source: its raw input stays silent.
+        let mut cmd = ctx.command(env!("CARGO_BIN_EXE_bwim-filter"));
+        cmd.args(["--site", site.to_str().unwrap(), "--prefix", &ctx.prefix])
+            .args(["--silence-warn-s", "0.3"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = ctx.spawn(&mut cmd);
+        let stderr = child.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        // Read to the end (a closed pipe would fail the stage's next log line).
+        let reader = std::thread::spawn(move || {
+            let mut seen = Vec::new();
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if line.contains("upstream stage is silent or gone") {
+                    let _ = tx.send(());
+                }
+                seen.push(line);
+            }
+            seen
+        });
+        let warned = rx.recv_timeout(Duration::from_secs(60)).is_ok();
+        // SAFETY: kill has no memory effects; the pid is this test's child.
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGTERM);
+        }
+        let status = child.wait().unwrap();
+        let seen = reader.join().unwrap();
+        assert!(warned, "no silence warning: {seen:?}");
+        assert!(seen.iter().any(|l| l.contains("no raw samples for 0 s")), "{seen:?}");
+        assert!(status.success(), "{status}");
+    });
+}

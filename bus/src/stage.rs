@@ -67,11 +67,14 @@ pub struct StageSettings {
     pub wake_interval: Duration,
     /// Set it (from any thread) to make the loop return [`StageExit::Stopped`].
     pub stop: Option<Arc<AtomicBool>>,
+    /// A stage warns when its main input stays silent this long (`None`: never). Applied
+    /// by the stages, not by [`run_stage`].
+    pub silence_warn: Option<Duration>,
 }
 
 impl Default for StageSettings {
     fn default() -> Self {
-        Self { wake_interval: Duration::from_millis(200), stop: None }
+        Self { wake_interval: Duration::from_millis(200), stop: None, silence_warn: None }
     }
 }
 
@@ -207,9 +210,11 @@ where
         }
         let mut failure: Option<BusError> = None;
         let mut stop = false;
+        let mut woken = false;
         let result = waitset
             .wait_and_process_once_with_timeout(
                 |id| {
+                    woken = true;
                     for (guard, inlet) in guards.iter().zip(inlets.iter_mut()) {
                         let flow = if id.has_event_from(guard) {
                             match inlet.drain() {
@@ -234,7 +239,10 @@ where
                 if first { Duration::ZERO } else { settings.wake_interval },
             )
             .map_err(|e| iox("wait on waitset", e))?;
-        if first && failure.is_none() && !stop {
+        // The first pass, and every wake without a notification, drains every input: samples
+        // can arrive unannounced (the history a publisher hands a new subscriber comes with no
+        // notification, and a publisher blocked on that full buffer would wait for ever).
+        if (first || !woken) && failure.is_none() && !stop {
             first = false;
             for inlet in inlets.iter_mut() {
                 match inlet.drain() {

@@ -8,10 +8,16 @@
 //! index), where the records go, and the pace (default: as fast as the pipeline goes).
 //! Damaged records of the log are skipped and counted, never published. The selection must
 //! hold one acquisition run; a range over several is refused with their times.
+//!
+//! By event: `--event ID --event-records FILE` looks the event up in a record file of the run
+//! that logged (its `event_start_sample`; a gap record works too) and reprocesses from the
+//! detector's warm-up before it (`baseline_guard_s + warmup_s + pre_trigger_s + 1` s) to its
+//! longest possible end (`max_event_s + post_trigger_s`). The new records number their events
+//! afresh (from 0), and neighbouring events inside that span come out too.
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 
 use super::run;
 
@@ -44,6 +50,12 @@ pub struct Args {
     /// Print no per-vehicle table.
     #[arg(long)]
     pub quiet: bool,
+    /// Reprocess the span of this event (an `event_id` of `--event-records`).
+    #[arg(long, requires = "event_records", conflicts_with_all = ["from", "to", "from_sample", "to_sample"])]
+    pub event: Option<u64>,
+    /// The record file (.jsonl, .csv or .sqlite) that names `--event`.
+    #[arg(long, requires = "event")]
+    pub event_records: Option<PathBuf>,
 }
 
 /// The `bwim run` that `args` stands for.
@@ -75,5 +87,41 @@ pub fn run_args(args: &Args) -> run::Args {
 
 /// Runs `bwim reprocess`.
 pub fn run(args: &Args) -> Result<()> {
-    run::run(&run_args(args))
+    let mut a = run_args(args);
+    if let (Some(id), Some(file)) = (args.event, &args.event_records) {
+        let site = match &args.site {
+            Some(p) => {
+                bwim_site::load(p).with_context(|| format!("reading site {}", p.display()))?
+            }
+            None => super::builtin_site()?,
+        };
+        let (from, to) = event_span(&site, id, file)?;
+        eprintln!("bwim reprocess: event {id} of {}: samples {from}..{to}", file.display());
+        a.range.from_sample = Some(from);
+        a.range.to_sample = Some(to);
+    }
+    run::run(&a)
+}
+
+/// The stream samples to reprocess for event `id` of record file `file`.
+fn event_span(site: &bwim_site::Site, id: u64, file: &std::path::Path) -> Result<(u64, u64)> {
+    let records = bwim_stages::sinks::read_records(file)
+        .with_context(|| format!("reading the records {}", file.display()))?;
+    let Some(start) = records.iter().find(|r| r.event_id == id).map(|r| r.event_start_sample)
+    else {
+        let ids = records.iter().map(|r| r.event_id);
+        let (lo, hi) = (ids.clone().min(), ids.max());
+        match (lo, hi) {
+            (Some(lo), Some(hi)) => {
+                bail!("event {id} is not in {} (its events: {lo}..={hi})", file.display())
+            }
+            _ => bail!("event {id} is not in {}: it holds no record", file.display()),
+        }
+    };
+    let d = &site.detection;
+    let fs = site.sample_rate_hz;
+    let samples = |s: f64| (s * fs).ceil() as u64;
+    let lead = samples(d.baseline_guard_s + d.warmup_s + d.pre_trigger_s + 1.0);
+    let tail = samples(d.max_event_s + d.post_trigger_s);
+    Ok((start.saturating_sub(lead), start + tail))
 }

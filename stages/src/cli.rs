@@ -37,6 +37,10 @@ pub struct Common {
     /// file can wait.
     #[arg(long)]
     pub send_timeout_ms: Option<u64>,
+    /// Warn when the stage's main input (raw for the filter, event for identify and weigh)
+    /// stays silent this long (s); 0 = never.
+    #[arg(long, default_value_t = 60.0)]
+    pub silence_warn_s: f64,
 }
 
 impl Common {
@@ -54,6 +58,16 @@ impl Common {
             bus = bus.with_send_timeout(std::time::Duration::from_millis(ms));
         }
         Ok((site, bus))
+    }
+
+    /// The stage loop's settings for these options.
+    pub fn stage_settings(&self) -> Result<StageSettings> {
+        let s = self.silence_warn_s;
+        if !(s.is_finite() && s >= 0.0) {
+            anyhow::bail!("--silence-warn-s must be ≥ 0 (0 = never), got {s}");
+        }
+        let silence_warn = (s > 0.0).then(|| std::time::Duration::from_secs_f64(s));
+        Ok(StageSettings { silence_warn, ..StageSettings::default() })
     }
 }
 
@@ -193,7 +207,7 @@ pub fn filter_main() -> ExitCode {
                 &bus,
                 &site,
                 resume,
-                &StageSettings::default(),
+                &args.common.stage_settings()?,
                 &mut || print_ready("filter"),
             )?;
             log::emit(
@@ -228,7 +242,7 @@ pub fn identify_main() -> ExitCode {
                     skip_through_event: args.skip_through_event,
                     input_ended: args.input_ended,
                 },
-                &StageSettings::default(),
+                &args.common.stage_settings()?,
                 &mut || print_ready("identify"),
             )?;
             log::emit(
@@ -267,7 +281,7 @@ pub fn weigh_main() -> ExitCode {
                 &bus,
                 &site,
                 &options,
-                &StageSettings::default(),
+                &args.common.stage_settings()?,
                 &mut || print_ready("weigh"),
             )?;
             log::emit(

@@ -37,6 +37,7 @@ use crate::event_window::{
     end_of_stream_header, event_header, gap_header, lowpass_for, wire_value,
 };
 use crate::linger::{DEFAULT_LINGER, linger_serving};
+use crate::silence::Silence;
 use crate::{log_info, log_warn};
 
 /// Raw blocks whose traces are kept to find the one holding an event's last sample.
@@ -452,10 +453,15 @@ where
         return Ok(report);
     }
     let exit = {
+        let silence = Silence::new("raw samples", settings.silence_warn.unwrap_or_default());
         let mut inlet = on_sample(&input, |s| {
+            silence.heard();
             let h = *s.user_header();
             state.on_raw(&h, s.payload(), &output)
         });
+        if let Some(d) = settings.silence_warn {
+            inlet = inlet.with_deadline(d, || silence.missed());
+        }
         run_stage(&mut [&mut inlet], settings)?
     };
     if state.report.end_of_stream {

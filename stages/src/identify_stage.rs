@@ -24,6 +24,7 @@ use crate::error::StageError;
 use crate::event_window::EventView;
 use crate::linger::{DEFAULT_LINGER, linger_serving};
 use crate::process::IdentifyStep;
+use crate::silence::Silence;
 use crate::{log_debug, log_info, log_warn};
 
 /// What the identify stage did.
@@ -172,7 +173,12 @@ where
     ready();
     let state = RefCell::new(state);
     let exit = {
+        let silence = Silence::new(
+            "events (a quiet road, or the filter stage)",
+            settings.silence_warn.unwrap_or_default(),
+        );
         let mut inlet = on_sample(&input, |s| {
+            silence.heard();
             let h = *s.user_header();
             let skip = h.flags & event_flags::END_OF_STREAM == 0
                 && resume.skip_through_event.is_some_and(|n| h.event_id <= n);
@@ -192,6 +198,8 @@ where
                 s.report.end_of_stream = true;
                 Flow::Stop
             });
+        } else if let Some(d) = settings.silence_warn {
+            inlet = inlet.with_deadline(d, || silence.missed());
         }
         run_stage(&mut [&mut inlet], settings)?
     };

@@ -30,6 +30,7 @@ pub mod pacing;
 pub mod process;
 pub mod raw_log;
 pub mod record;
+pub mod silence;
 pub mod sinks;
 pub mod source;
 pub mod weigh_stage;

@@ -46,6 +46,7 @@ use crate::latency::{Latency, LatencyReport};
 use crate::linger::linger;
 use crate::process::{PreparedEvent, WeighStep};
 use crate::record::VehicleRecord;
+use crate::silence::Silence;
 use crate::sinks::{RecordSink, open_sinks};
 use crate::{log_debug, log_error, log_info, log_warn};
 
@@ -469,7 +470,12 @@ where
     let state = RefCell::new(WeighState::new(site, options)?);
     ready();
     let exit = {
+        let silence = Silence::new(
+            "events (a quiet road, or the filter stage)",
+            settings.silence_warn.unwrap_or_default(),
+        );
         let mut on_event = on_sample(&events, |s| {
+            silence.heard();
             let h = *s.user_header();
             state.borrow_mut().on_event(&h, s.payload(), &output)
         });
@@ -480,6 +486,8 @@ where
         if event_ended {
             on_event = on_event
                 .with_deadline(ENDED_INPUT_QUIET, || state.borrow_mut().input_ended(true, &output));
+        } else if let Some(d) = settings.silence_warn {
+            on_event = on_event.with_deadline(d, || silence.missed());
         }
         if axles_ended {
             on_axles = on_axles.with_deadline(ENDED_INPUT_QUIET, || {
