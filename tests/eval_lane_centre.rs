@@ -126,7 +126,8 @@ fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
 }
 
 /// The light 2-axle truck on the average road at 15 m/s, third seed: the model fit ended at the
-/// 45 m/s bound (+200 %); the detection's speed now stands in (measured: 15 m/s within 20 %).
+/// 45 m/s bound (+200 %); the detection's speed now stands in (measured over the three seeds:
+/// −0.7, +22.1 and +10.4 %).
 #[test]
 fn a_fit_at_the_speed_bound_gives_way_to_the_detection() {
     let report = eval_json(
@@ -155,7 +156,7 @@ fn a_fit_at_the_speed_bound_gives_way_to_the_detection() {
             let speed = v["speed_mps"].as_f64().expect("found, with a speed");
             assert!(speed < 44.9, "seed {seed}: speed at the bound {speed}");
             let e = v["speed_err_pct"].as_f64().expect("speed error");
-            assert!(e.abs() < 30.0, "seed {seed}: speed error {e:+.1} %");
+            assert!(e.abs() < 25.0, "seed {seed}: speed error {e:+.1} %");
         }
     }
 }

@@ -81,6 +81,15 @@ pub fn default_lead_in(site: &Site) -> f64 {
     d.baseline_guard_s + d.warmup_s + d.pre_trigger_s + 1.0
 }
 
+/// The random traffic of the `sim` source on `site`'s lanes: `flow` vehicles per hour per lane,
+/// the first entering no earlier than `lead_in` s (`bwim soak` regenerates it as its truth).
+pub fn traffic(site: &Site, flow: f64, seed: u64, lead_in: f64) -> Result<TrafficGenerator> {
+    let config =
+        TrafficConfig { flow_veh_per_h: flow, start_s: lead_in, ..TrafficConfig::default() };
+    let lanes: Vec<(u32, f64)> = site.lanes.iter().map(|l| (l.id, l.centre_y_m)).collect();
+    TrafficGenerator::new(config, &lanes, seed).map_err(|e| anyhow!("traffic: {}", e.0))
+}
+
 /// Runs the `sim` source until its vehicles have passed, or a signal; `ready` is called once
 /// the publisher exists.
 pub fn run_sim(
@@ -96,11 +105,7 @@ pub fn run_sim(
     if !(lead_in.is_finite() && lead_in >= 0.0) {
         bail!("--lead-in must be ≥ 0 s, got {lead_in}");
     }
-    let config =
-        TrafficConfig { flow_veh_per_h: args.flow, start_s: lead_in, ..TrafficConfig::default() };
-    let lanes: Vec<(u32, f64)> = site.lanes.iter().map(|l| (l.id, l.centre_y_m)).collect();
-    let traffic = TrafficGenerator::new(config, &lanes, args.seed)
-        .map_err(|e| anyhow!("traffic: {}", e.0))?;
+    let traffic = traffic(site, args.flow, args.seed, lead_in)?;
     let (mut sim, frames_total) = match args.vehicles {
         Some(0) => bail!("--vehicles must be ≥ 1"),
         Some(n) => {

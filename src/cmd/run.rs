@@ -650,13 +650,6 @@ fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook
         let mut spec =
             base.iter().find(|b| b.stage == crashed.stage).cloned().unwrap_or(crashed.clone());
         let p = with_progress(&progress, |p| p.clone_marks());
-        let (first_id, mut after_sample) = p.filter_resume();
-        if p.event_ended
-            && let Some(end) = p.raw_ended_at
-        {
-            // The filter had searched the whole stream and sent its end.
-            after_sample = after_sample.max(end);
-        }
         let mut push = |a: &str, v: Option<u64>| {
             spec.args.push(a.into());
             if let Some(v) = v {
@@ -665,6 +658,13 @@ fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook
         };
         match crashed.stage.as_str() {
             "filter" => {
+                let (first_id, mut after_sample) = p.filter_resume();
+                if p.event_ended
+                    && let Some(end) = p.raw_ended_at
+                {
+                    // The filter had searched the whole stream and sent its end.
+                    after_sample = after_sample.max(end);
+                }
                 // Never reuse an id the weigher has seen, even if the monitor missed its event.
                 let id = first_id.max(p.last_outcome.map_or(0, |o| o + 1));
                 push("--first-event-id", Some(id));

@@ -10,7 +10,8 @@
 //!
 //! At the end, each true vehicle is either *matched* (a vehicle record in its lane whose entry
 //! time is within 2 s, the `bwim eval` rule), *in a gap* (its crossing overlaps a gap record's
-//! span, ± the detector's margins), or *missed*; `vehicles_in = matched + in_gap + missed`.
+//! span, ± the detector's margins), or *missed* (so `vehicles_in = matched + in_gap + missed`
+//! by construction; what counts is `missed` against a run of the same traffic without kills).
 //! Missed vehicles are the identification's misses (vehicles merged into a neighbour's event),
 //! which a clean run of the same traffic has too: compare with `--kill-every 0`.
 //! Memory growth per stage is that of its longest-lived process (a restarted stage starts
@@ -29,7 +30,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use bwim_bus::{VehicleRecord, vehicle_flags};
-use bwim_sim::traffic::{TrafficConfig, TrafficGenerator, VehicleSpec};
+use bwim_sim::traffic::{TrafficConfig, VehicleSpec};
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 use serde_json::{Value, json};
@@ -187,13 +188,13 @@ fn chaos(prefix: &str, kill_every: f64, warm_up: Duration, seed: u64, stop: &Ato
 
 /// The vehicles `bwim-acquire sim --vehicles N --seed SEED` streams for `hours` of traffic.
 fn traffic(site: &bwim_site::Site, seed: u64, hours: f64) -> Result<Vec<VehicleSpec>> {
-    let lead_in = bwim_acquire::sim_source::default_lead_in(site);
-    let config = TrafficConfig { start_s: lead_in, ..TrafficConfig::default() };
-    let lanes: Vec<(u32, f64)> = site.lanes.iter().map(|l| (l.id, l.centre_y_m)).collect();
-    let generator = TrafficGenerator::new(config, &lanes, seed)
-        .map_err(|e| anyhow::anyhow!("traffic: {}", e.0))?;
+    use bwim_acquire::sim_source;
+    let lead_in = sim_source::default_lead_in(site);
+    let flow = TrafficConfig::default().flow_veh_per_h;
     let end = lead_in + hours * 3600.0;
-    Ok(generator.take_while(|v| v.entry_time_s < end).collect())
+    Ok(sim_source::traffic(site, flow, seed, lead_in)?
+        .take_while(|v| v.entry_time_s < end)
+        .collect())
 }
 
 /// How the true vehicles came out.
@@ -394,7 +395,6 @@ fn summary(
         "in_gap": b.in_gap,
         "missed": b.missed,
         "phantom_records": b.phantoms,
-        "counts_add_up": b.matched + b.in_gap + b.missed == truth.len(),
         "kills": chaos.kills,
         "restarts": report.restarts.iter().cloned().collect::<BTreeMap<String, u32>>(),
         "memory": memory,

@@ -698,8 +698,8 @@ mod tests {
     #[test]
     fn a_crashed_stage_is_restarted_with_the_hook_spec_and_the_run_goes_on() {
         let mut s = Supervisor::new(quick()).unwrap();
-        // The first incarnation SIGKILLs itself; the restart (given `again` by the hook)
-        // finishes normally.
+        // The first incarnation SIGKILLs itself; the restart (the hook's spec) finishes
+        // normally.
         let ids = s
             .start(vec![
                 sh("weigh", "echo READY weigh; sleep 0.1; kill -9 $$"),

@@ -164,21 +164,34 @@ impl FilterState {
         self.next_event_id = id + 1;
     }
 
-    /// Before the first block of a restarted stage (see [`Resume`]): the samples between
-    /// where the crashed stage stopped and this block are searched from the raw log if there
-    /// is one, and whatever neither the log nor the bus gives is reported as a gap.
-    fn take_over<S: Service>(&mut self, h: &RawHeader, out: &EventPublisher<S>, t_in: u64) {
-        let Some(r) = self.resume.take() else { return };
-        let mut pos = r.after_sample;
+    /// Before a block: samples between where the stream was searched up to and this block
+    /// were not searched. For a restarted stage ([`Resume`]) "up to" is `after_sample` and
+    /// the span is read from the raw log if there is one; otherwise it is the detector's next
+    /// sample (samples lost upstream). Whatever is left is reported as one gap.
+    fn check_continuity<S: Service>(&mut self, h: &RawHeader, out: &EventPublisher<S>, t_in: u64) {
+        let resume = self.resume.take();
+        let Some(mut pos) = resume.as_ref().map(|r| r.after_sample).or(self.detector.next_sample())
+        else {
+            return;
+        };
         if h.first_sample <= pos {
             return;
         }
-        if let Some(dir) = &r.raw_log {
+        if let Some(dir) = resume.as_ref().and_then(|r| r.raw_log.as_deref()) {
             pos = self.catch_up(dir, pos, h, out, t_in);
         }
         if h.first_sample > pos {
-            self.send_gap(pos, h.first_sample, h, false, out, t_in);
+            self.send_gap(pos, h.first_sample, h, resume.is_none(), out, t_in);
         }
+    }
+
+    /// Keeps the trace of the block ending at `end` (to find the one of an event's last
+    /// sample), at most [`TRACE_RING`].
+    fn remember_trace(&mut self, end: u64, trace: Trace) {
+        if self.traces.len() == TRACE_RING {
+            self.traces.pop_front();
+        }
+        self.traces.push_back((end, trace));
     }
 
     /// Feeds the raw log's samples `[from, h.first_sample)` of `h`'s epoch to the detector;
@@ -225,10 +238,7 @@ impl FilterState {
                 log_warn!("restarted: raw log samples from {pos}: {e}");
                 break;
             }
-            self.traces.push_back((end, h.trace));
-            if self.traces.len() > TRACE_RING {
-                self.traces.pop_front();
-            }
+            self.remember_trace(end, h.trace);
             self.report.samples += take as u64;
             blocks += 1;
             pos = end;
@@ -292,9 +302,10 @@ impl FilterState {
 
     /// Ends a restarted stage whose input ended before it started (see
     /// [`Resume::input_ended_at`]): the gap up to `end`, then the end of stream.
-    pub fn end_without_input<S: Service>(&mut self, end: u64, fs: f64, out: &EventPublisher<S>) {
+    pub fn end_without_input<S: Service>(&mut self, end: u64, out: &EventPublisher<S>) {
         let t_in = clock::monotonic_ns();
         let channels = self.site.channels.len() as u32;
+        let fs = self.site.sample_rate_hz;
         let mut eos =
             RawHeader { first_sample: end, sample_rate_hz: fs, channels, ..RawHeader::default() };
         match self.resume.as_ref().and_then(|r| r.raw_stream_epoch) {
@@ -306,7 +317,7 @@ impl FilterState {
                 }
             }
         }
-        self.take_over(&eos, out, t_in);
+        self.check_continuity(&eos, out, t_in);
         // What the catch-up left open ends with the stream.
         self.detector.flush(&mut self.events);
         self.publish(out, t_in);
@@ -362,14 +373,8 @@ impl FilterState {
         }
         self.next_sequence = h.sequence + 1;
         if !h.is_end_of_stream() {
-            self.take_over(h, out, t_in);
-            // Samples lost upstream (a DAQ that dropped them, a send that timed out): the
-            // detector closes any open event at the jump; the span is reported.
-            if let Some(next) = self.detector.next_sample()
-                && h.first_sample > next
-            {
-                self.send_gap(next, h.first_sample, h, true, out, t_in);
-            }
+            // (Samples lost upstream: the detector also closes any open event at the jump.)
+            self.check_continuity(h, out, t_in);
         }
         if h.first_sample_wall_ns != 0 {
             self.wall0_ns = h
@@ -399,10 +404,7 @@ impl FilterState {
             );
             return Flow::Stop;
         }
-        if self.traces.len() == TRACE_RING {
-            self.traces.pop_front();
-        }
-        self.traces.push_back((h.first_sample + u64::from(h.samples), h.trace));
+        self.remember_trace(h.first_sample + u64::from(h.samples), h.trace);
         match self.detector.push_block(h.first_sample, payload, &mut self.events) {
             Ok(_) => {
                 self.report.blocks += 1;
@@ -440,13 +442,14 @@ where
     let input = raw.subscriber()?;
     input.update_connections()?;
     let output = ev.publisher()?;
-    let mut state = match resume.clone() {
+    let ended_at = resume.as_ref().and_then(|r| r.input_ended_at);
+    let mut state = match resume {
         Some(r) => FilterState::resuming(site, r)?,
         None => FilterState::new(site)?,
     };
     ready();
-    if let Some(end) = resume.as_ref().and_then(|r| r.input_ended_at) {
-        state.end_without_input(end, site.sample_rate_hz, &output);
+    if let Some(end) = ended_at {
+        state.end_without_input(end, &output);
         linger_serving(&node, || ev.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
         let mut report = state.report.clone();
         report.exit = Some(StageExit::Stopped);

@@ -24,7 +24,7 @@ use crate::error::StageError;
 use crate::event_window::EventView;
 use crate::linger::{DEFAULT_LINGER, linger_serving};
 use crate::process::IdentifyStep;
-use crate::silence::Silence;
+use crate::silence::{ENDED_INPUT_QUIET, Silence};
 use crate::{log_debug, log_info, log_warn};
 
 /// What the identify stage did.
@@ -145,10 +145,6 @@ pub struct IdentifyResume {
     pub input_ended: bool,
 }
 
-/// After a restart past the end of its input, how long a stage waits for what the service's
-/// history still holds before it takes the input as ended.
-pub const ENDED_INPUT_QUIET: std::time::Duration = std::time::Duration::from_secs(1);
-
 /// Runs the identify stage on the bus of `bus` until end of stream, a signal or the stop flag.
 /// `ready` is called once the ports exist and are connected. After the end of stream it
 /// lingers until its readers are gone, at most [`DEFAULT_LINGER`] ([`crate::linger`]).
@@ -169,9 +165,8 @@ where
     let input = ev.subscriber()?;
     input.update_connections()?;
     let output = ax.publisher()?;
-    let state = IdentifyState::new(site)?;
+    let state = RefCell::new(IdentifyState::new(site)?);
     ready();
-    let state = RefCell::new(state);
     let exit = {
         let silence = Silence::new(
             "events (a quiet road, or the filter stage)",

@@ -13,6 +13,10 @@ use bwim_bus::Flow;
 
 use crate::{log_info, log_warn};
 
+/// After a restart past the end of its input, how long a stage waits for what the service's
+/// history still holds before it takes the input as ended (identify, weigh).
+pub const ENDED_INPUT_QUIET: Duration = Duration::from_secs(1);
+
 /// The silence watch of one input.
 #[derive(Debug)]
 pub struct Silence {

@@ -41,12 +41,11 @@ use bwim_site::Site;
 use crate::convert::{end_of_stream_vehicle, event_done_vehicle, gap_records, wire_vehicle};
 use crate::error::StageError;
 use crate::event_window::EventView;
-use crate::identify_stage::ENDED_INPUT_QUIET;
 use crate::latency::{Latency, LatencyReport};
 use crate::linger::linger;
 use crate::process::{PreparedEvent, WeighStep};
 use crate::record::VehicleRecord;
-use crate::silence::Silence;
+use crate::silence::{ENDED_INPUT_QUIET, Silence};
 use crate::sinks::{RecordSink, open_sinks};
 use crate::{log_debug, log_error, log_info, log_warn};
 
@@ -242,8 +241,7 @@ impl WeighState {
         self.mark_finished(id);
         let mut axles = pending.records;
         axles.sort_by_key(|a| a.vehicle_index);
-        let weighed = self.step.weigh(&event, &axles);
-        match weighed {
+        match self.step.weigh(&event, &axles) {
             Ok(records) if !records.is_empty() => {
                 self.emit(&event.header, &axles, records, t_in, out);
                 return;
