@@ -15,7 +15,7 @@ use bwim::record::VehicleRecord;
 use bwim_bus::iceoryx2::prelude::ipc;
 use bwim_bus::{BusConfig, StageSettings};
 use bwim_sim::traffic::{TrafficConfig, TrafficGenerator, VehicleSpec};
-use bwim_sim::{BridgeModel, InfluenceLineSettings, SimSettings, Simulation};
+use bwim_sim::{BridgeModel, SimSettings, Simulation};
 use bwim_site::Site;
 use bwim_stages::pacing::Pacer;
 use bwim_stages::sinks::read_records;
@@ -27,20 +27,8 @@ type I = ipc::Service;
 /// The built-in simulated site with its FE model's theoretical influence lines (as
 /// `bwim`'s `builtin_site`).
 fn site() -> (Site, BridgeModel) {
-    let mut site = bwim_sim::default_site();
+    let site = bwim_sim::default_site_with_lines().expect("built-in site");
     let bridge = BridgeModel::from_site(&site).expect("bridge model");
-    let s = InfluenceLineSettings::default();
-    let mut lines = Vec::new();
-    for lane in &site.lanes {
-        lines.push(bwim_sim::theoretical_influence_line(&bridge, &site, lane.id, &s).expect("il"));
-        for ch in &lane.weigh_channels {
-            lines.push(
-                bwim_sim::theoretical_channel_influence_line(&bridge, &site, lane.id, ch, &s)
-                    .expect("channel il"),
-            );
-        }
-    }
-    site.weigh.influence_lines = lines;
     (site, bridge)
 }
 

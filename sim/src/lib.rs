@@ -33,7 +33,7 @@ pub use bridge::BridgeModel;
 pub use coupling::BridgeSolver;
 pub use error::SimError;
 pub use site::{
-    InfluenceLineSettings, default_site, theoretical_channel_influence_line,
-    theoretical_influence_line,
+    InfluenceLineSettings, default_site, default_site_with_lines,
+    theoretical_channel_influence_line, theoretical_influence_line, theoretical_lines,
 };
 pub use stream::{SimRun, SimSettings, Simulation, simulate_scenario};

@@ -168,6 +168,39 @@ pub fn theoretical_channel_influence_line(
     )
 }
 
+/// Every lane's weighing-signal influence line and, for a load in that lane, the line of each of
+/// its weighing and identification (VSSB chain) channels, from the FE model of `bridge` (what
+/// a site needs in `weigh.influence_lines` to be weighed with theory).
+pub fn theoretical_lines(
+    bridge: &BridgeModel,
+    site: &Site,
+) -> Result<Vec<InfluenceLine>, SimError> {
+    let settings = InfluenceLineSettings::default();
+    let mut lines = Vec::new();
+    for lane in &site.lanes {
+        lines.push(theoretical_influence_line(bridge, site, lane.id, &settings)?);
+        let mut channels: Vec<&String> = lane.weigh_channels.iter().collect();
+        for ch in &lane.vssb_channels {
+            if !channels.contains(&ch) {
+                channels.push(ch);
+            }
+        }
+        for ch in channels {
+            lines.push(theoretical_channel_influence_line(bridge, site, lane.id, ch, &settings)?);
+        }
+    }
+    Ok(lines)
+}
+
+/// The built-in site ([`default_site`]) with the theoretical influence lines of its FE model
+/// ([`theoretical_lines`]): what `bwim run` uses without a site file.
+pub fn default_site_with_lines() -> Result<Site, SimError> {
+    let mut site = default_site();
+    let bridge = BridgeModel::from_site(&site)?;
+    site.weigh.influence_lines = theoretical_lines(&bridge, &site)?;
+    Ok(site)
+}
+
 fn influence_line(
     bridge: &BridgeModel,
     site: &Site,
