@@ -50,7 +50,13 @@
 //!    otherwise it is flagged `truncated` and the baseline is **re-acquired**: each channel's
 //!    baseline becomes the mean of its last `max(G, 1)` samples, so a lasting offset (a parked
 //!    vehicle, a gauge step) does not hold the detector open forever; triggering resumes after
-//!    the settle time.
+//!    the settle time. The next event is flagged `rebaselined`.
+//!
+//! 6. **Stationary load**: an event whose trigger signal stays at or above `on` and within
+//!    ± max(`stationary_band`·peak, `off`) of one value for `stationary_s` is flagged
+//!    `stationary` (a vehicle stopped on the bridge: the moving-load methods downstream do not
+//!    hold). The band is anchored at the first sample of the run, so the run's range is at most
+//!    twice the band.
 //!
 //! Everything depends on the samples alone, never on where blocks begin: any block size gives
 //! bit-identical events. Buffers (the pre-trigger ring, the open event's samples up to the
@@ -123,6 +129,8 @@ pub struct EventDetector {
     max_len: u64,
     guard: u64,
     gap_reset: u64,
+    stationary: u64,
+    stationary_band: f64,
     k_on: f64,
     k_off: f64,
     on_floor: f64,
@@ -151,6 +159,8 @@ pub struct EventDetector {
     ev_baseline: Vec<f64>,
     prev_end: u64,
     next_id: u64,
+    /// The baseline was re-acquired since the last event (flag `rebaselined` on the next).
+    rebaselined: bool,
     // Start-up window.
     startup: Startup,
     in_startup: bool,
@@ -255,6 +265,8 @@ impl EventDetector {
             max_len,
             guard,
             gap_reset: samples(d.gap_reset_s, fs),
+            stationary: samples(d.stationary_s, fs),
+            stationary_band: d.stationary_band,
             k_on: d.k_on,
             k_off: d.k_off,
             on_floor: d.on_floor_microstrain,
@@ -292,6 +304,7 @@ impl EventDetector {
             ev_baseline: vec![0.0; channels],
             prev_end: 0,
             next_id: 0,
+            rebaselined: false,
             startup,
             in_startup: false,
             startup_end: 0,
@@ -648,10 +661,37 @@ impl EventDetector {
             }
         }
         self.baseline.set_last(n);
+        self.rebaselined = true;
         self.feed_from = n + 1;
         self.lp_primed = false;
         self.armed_at = n + 1 + self.settle;
         self.prev_end = n + 1;
+    }
+
+    /// Whether the trigger signal `trig` of an event stays above the on threshold and within
+    /// ± max(`stationary_band`·peak, off) of one value for `stationary` samples (module docs).
+    fn is_stationary(&self, trig: &[f64], o: &Open) -> bool {
+        if self.stationary == 0 {
+            return false;
+        }
+        let peak = trig.iter().fold(0.0_f64, |m, v| if v.abs() > m { v.abs() } else { m });
+        let band = (self.stationary_band * peak).max(o.off);
+        let mut anchor: Option<(usize, f64)> = None;
+        for (i, &v) in trig.iter().enumerate() {
+            if v.is_nan() || v.abs() < o.on {
+                anchor = None;
+                continue;
+            }
+            match anchor {
+                Some((a, x)) if (v - x).abs() <= band => {
+                    if (i - a) as u64 >= self.stationary {
+                        return true;
+                    }
+                }
+                _ => anchor = Some((i, v)),
+            }
+        }
+        false
     }
 
     fn emit(&mut self, o: &Open, end: u64, mut flags: EventFlags, out: &mut Vec<Event>) {
@@ -711,6 +751,8 @@ impl EventDetector {
         }
         flags.clipped_start = o.clipped_start;
         flags.startup = o.startup;
+        flags.stationary = self.is_stationary(trig, o);
+        flags.rebaselined = std::mem::take(&mut self.rebaselined);
         flags.missing = missing > 0;
         // Channel health of the raw window (missing values are NaN there and counted above).
         let channel_health: Vec<u32> = match self.health.check(&self.ev_raw[..len * nc]) {

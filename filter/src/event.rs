@@ -38,6 +38,13 @@ pub struct EventFlags {
     pub dead_channel: bool,
     /// A channel of the window has spikes (isolated outliers).
     pub spikes: bool,
+    /// The load stood still on the bridge (detection setting `stationary_s`): a vehicle
+    /// stopped, so the moving-load methods do not hold for this window.
+    pub stationary: bool,
+    /// The first event after a truncated one: the baseline it is measured from was
+    /// re-acquired at the level the truncated event ended on (a parked vehicle leaving reads
+    /// as a negative event here).
+    pub rebaselined: bool,
 }
 
 /// One event: the window of every channel around one or more vehicles.

@@ -391,6 +391,16 @@ pub struct DetectionSettings {
     /// A gap in the stream longer than this (s) resets the baseline and noise estimate (a
     /// shorter one keeps them). Default 10 s.
     pub gap_reset_s: f64,
+    /// An event whose trigger signal stays above the on threshold and within a band of
+    /// ±`stationary_band`·peak (at least ± the off threshold) for this long (s) is flagged
+    /// `stationary`: a load stood still on the bridge (a vehicle stopped in a jam, or a gauge
+    /// stuck), so speed, axles and weights, which assume a moving vehicle, are doubtful. A
+    /// vehicle moving at 1 m/s changes the signal by several per cent of its peak per second.
+    /// 0 = no check. Default 3 s.
+    pub stationary_s: f64,
+    /// Half-width of the band of `stationary_s`, as a fraction of the event's peak. Default
+    /// 0.02.
+    pub stationary_band: f64,
 }
 
 impl Default for DetectionSettings {
@@ -422,6 +432,8 @@ impl Default for DetectionSettings {
             crossing_fraction: 0.02,
             valid_limit_microstrain: 1e5,
             gap_reset_s: 10.0,
+            stationary_s: 3.0,
+            stationary_band: 0.02,
         }
     }
 }
@@ -461,6 +473,8 @@ impl DetectionSettings {
             ("trigger_lowpass_hz", self.trigger_lowpass_hz),
             ("baseline_trend_time_constant_s", self.baseline_trend_time_constant_s),
             ("gap_reset_s", self.gap_reset_s),
+            ("stationary_s", self.stationary_s),
+            ("stationary_band", self.stationary_band),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(SiteError::invalid(

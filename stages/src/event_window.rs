@@ -36,6 +36,8 @@ pub fn flags_to_bits(f: &EventFlags) -> u32 {
     set(f.saturated, event_flags::SATURATED);
     set(f.dead_channel, event_flags::DEAD_CHANNEL);
     set(f.spikes, event_flags::SPIKES);
+    set(f.stationary, event_flags::STATIONARY);
+    set(f.rebaselined, event_flags::REBASELINED);
     b
 }
 
@@ -51,6 +53,8 @@ pub fn flags_from_bits(b: u32) -> EventFlags {
         saturated: b & event_flags::SATURATED != 0,
         dead_channel: b & event_flags::DEAD_CHANNEL != 0,
         spikes: b & event_flags::SPIKES != 0,
+        stationary: b & event_flags::STATIONARY != 0,
+        rebaselined: b & event_flags::REBASELINED != 0,
         ..EventFlags::default()
     }
 }

@@ -197,6 +197,20 @@ impl WeighStep {
         if h.flags & event_flags::SPIKES != 0 {
             flags_event.push("spikes: a channel had isolated outliers in the event".to_string());
         }
+        if h.flags & event_flags::STATIONARY != 0 {
+            flags_event.push(
+                "stationary: a load stood still on the bridge (a vehicle stopped); speed, axles \
+                 and weights assume moving loads"
+                    .to_string(),
+            );
+        }
+        if h.flags & event_flags::REBASELINED != 0 {
+            flags_event.push(
+                "rebaselined: the baseline was re-acquired after a truncated event; strain is \
+                 measured from the level that event ended on"
+                    .to_string(),
+            );
+        }
         Ok(vehicles
             .iter()
             .zip(weights)
@@ -225,6 +239,13 @@ impl WeighStep {
                     w.gvw_kn,
                     is_group.iter().any(|g| *g),
                 );
+                if class_code == 0 && self.classes.is_some() {
+                    flags.push(
+                        "unclassified: no class of the table matches (an unusual vehicle, or \
+                         vehicles read as one)"
+                            .to_string(),
+                    );
+                }
                 if class_doubt {
                     flags.push(
                         "class_with_group: an unresolved axle group was classified as one axle"

@@ -45,6 +45,12 @@ pub mod event_flags {
     /// while it was down; with `SAMPLE_GAP`: they never reached it). No payload: `channels`
     /// is 0.
     pub const GAP: u32 = 1 << 11;
+    /// The load stood still on the bridge for at least the site's `detection.stationary_s`
+    /// (a vehicle stopped): speed, axles and weights, which assume moving loads, are doubtful.
+    pub const STATIONARY: u32 = 1 << 12;
+    /// The first window after a `TRUNCATED_END` one: its baseline was re-acquired at the level
+    /// the truncated window ended on (the departure of a parked vehicle reads negative here).
+    pub const REBASELINED: u32 = 1 << 13;
 }
 
 /// User header of an event.
