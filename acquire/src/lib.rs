@@ -57,7 +57,7 @@ pub enum Source {
 
 fn summary(r: &SourceReport) {
     log_info!(
-        "{}: {} blocks, {} samples, {} undelivered",
+        "{}: {} blocks, {} samples, {} undelivered, longest send {:.1} ms",
         if r.terminated {
             "terminated by a signal"
         } else if r.end_of_stream {
@@ -67,7 +67,8 @@ fn summary(r: &SourceReport) {
         },
         r.blocks,
         r.samples,
-        r.undelivered
+        r.undelivered,
+        r.longest_send.as_secs_f64() * 1e3
     );
 }
 

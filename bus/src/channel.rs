@@ -7,6 +7,7 @@
 
 use core::fmt::Debug;
 use core::time::Duration;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use iceoryx2::port::BackpressureAction;
 use iceoryx2::port::listener::Listener;
@@ -122,13 +123,43 @@ where
     Ok(Channel { name, pubsub, events, qos: *qos, initial_values: initial_values.max(1) })
 }
 
+/// The breaker of one publisher ([`backpressure_handler`]).
+#[derive(Debug, Default)]
+struct Breaker {
+    /// Receivers (iceoryx2 port ids) that stayed full for a whole timeout.
+    tripped: Vec<u128>,
+    /// During [`BusPublisher::patiently`]: wait this long for every full receiver, tripped
+    /// or not.
+    patient: Option<Duration>,
+    /// The longest one send took (waiting for full receivers included).
+    longest_send: Duration,
+}
+
+type Tripped = Arc<Mutex<Breaker>>;
+
+/// Back-pressure with a breaker: a full receiver is waited for at most `timeout`; one that
+/// stayed full that long is *tripped* and later sends give it up at once (no wait) until a
+/// send reaches every receiver again ([`BusPublisher`] then clears the list). So a reader
+/// that cannot keep up (or died) costs the publisher one timeout per overload, not one per
+/// sample.
 fn backpressure_handler(
     timeout: Duration,
+    tripped: Tripped,
 ) -> impl Fn(&iceoryx2::port::BackpressureInfo) -> BackpressureAction + Send + 'static {
     move |info| {
-        if info.elapsed_time < timeout {
+        let mut b = tripped.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(patient) = b.patient {
+            if info.elapsed_time < patient {
+                BackpressureAction::Retry
+            } else {
+                BackpressureAction::DiscardDataAndFail
+            }
+        } else if b.tripped.contains(&info.receiver_port_id) {
+            BackpressureAction::DiscardDataAndFail
+        } else if info.elapsed_time < timeout {
             BackpressureAction::Retry
         } else {
+            b.tripped.push(info.receiver_port_id);
             BackpressureAction::DiscardDataAndFail
         }
     }
@@ -190,11 +221,12 @@ where
     /// A publisher of fixed-size records with its notifier.
     pub fn publisher(&self) -> Result<BusPublisher<S, P, H>, BusError> {
         let mut b = self.pubsub.publisher_builder();
+        let tripped = Tripped::default();
         if let Overflow::Backpressure { timeout } = self.qos.overflow {
-            b = b.set_backpressure_handler(backpressure_handler(timeout));
+            b = b.set_backpressure_handler(backpressure_handler(timeout, tripped.clone()));
         }
         let publisher = b.create().map_err(|e| BusError::iox("create publisher", self.name, e))?;
-        BusPublisher::new(self.name, publisher, self.notifier()?)
+        BusPublisher::new(self.name, publisher, self.notifier()?, tripped)
     }
 }
 
@@ -212,11 +244,12 @@ where
             .publisher_builder()
             .initial_max_slice_len(self.initial_values)
             .allocation_strategy(AllocationStrategy::PowerOfTwo);
+        let tripped = Tripped::default();
         if let Overflow::Backpressure { timeout } = self.qos.overflow {
-            b = b.set_backpressure_handler(backpressure_handler(timeout));
+            b = b.set_backpressure_handler(backpressure_handler(timeout, tripped.clone()));
         }
         let publisher = b.create().map_err(|e| BusError::iox("create publisher", self.name, e))?;
-        BusPublisher::new(self.name, publisher, self.notifier()?)
+        BusPublisher::new(self.name, publisher, self.notifier()?, tripped)
     }
 }
 
@@ -231,6 +264,7 @@ where
     name: &'static str,
     publisher: Publisher<S, P, H>,
     notifier: Notifier<S>,
+    tripped: Tripped,
 }
 
 impl<S, P, H> BusPublisher<S, P, H>
@@ -243,10 +277,50 @@ where
         name: &'static str,
         publisher: Publisher<S, P, H>,
         notifier: Notifier<S>,
+        tripped: Tripped,
     ) -> Result<Self, BusError> {
-        let p = Self { name, publisher, notifier };
+        let p = Self { name, publisher, notifier, tripped };
         p.update_connections()?;
         Ok(p)
+    }
+
+    /// After a send: one that reached every receiver re-arms the wait for tripped ones
+    /// ([`backpressure_handler`]).
+    fn sent<T, E>(&self, started: std::time::Instant, r: Result<T, E>) -> Result<T, E> {
+        let took = started.elapsed();
+        let mut b = self.breaker();
+        b.longest_send = b.longest_send.max(took);
+        if r.is_ok() {
+            b.tripped.clear();
+        }
+        r
+    }
+
+    /// The longest one send took so far, waiting for full receivers included: how much
+    /// back-pressure this publisher felt (a live source wants it far below its timeout).
+    pub fn longest_send(&self) -> Duration {
+        self.breaker().longest_send
+    }
+
+    fn breaker(&self) -> std::sync::MutexGuard<'_, Breaker> {
+        self.tripped.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Receivers given up at once by sends, until one reaches them all again (they stayed
+    /// full for a whole timeout).
+    pub fn tripped_receivers(&self) -> usize {
+        self.breaker().tripped.len()
+    }
+
+    /// Runs `send` (sends on this publisher) waiting up to `timeout` for every full
+    /// receiver, tripped or not, whatever the channel's overflow timeout: for the samples a
+    /// reader must not miss, like an end of stream or a gap marker. Without back-pressure
+    /// (`DropOldest`) it is just `send(self)`.
+    pub fn patiently<R>(&self, timeout: Duration, send: impl FnOnce(&Self) -> R) -> R {
+        self.breaker().patient = Some(timeout);
+        let r = send(self);
+        self.breaker().patient = None;
+        r
     }
 
     /// Connects subscribers that appeared since the last send and delivers history to them.
@@ -294,8 +368,11 @@ where
     pub fn send(&self, value: &P) -> Result<usize, BusError> {
         let sample =
             self.publisher.loan_uninit().map_err(|e| BusError::iox("loan", self.name, e))?;
-        let n =
-            sample.write_payload(*value).send().map_err(|e| BusError::iox("send", self.name, e))?;
+        let t = std::time::Instant::now();
+        let n = self.sent(
+            t,
+            sample.write_payload(*value).send().map_err(|e| BusError::iox("send", self.name, e)),
+        )?;
         self.notify()?;
         Ok(n)
     }
@@ -341,10 +418,9 @@ where
             .loan_slice_uninit(values.len())
             .map_err(|e| BusError::iox("loan slice", self.name, e))?;
         *sample.user_header_mut() = *header;
-        let n = sample
-            .write_from_slice(values)
-            .send()
-            .map_err(|e| BusError::iox("send", self.name, e))?;
+        let sample = sample.write_from_slice(values);
+        let t = std::time::Instant::now();
+        let n = self.sent(t, sample.send().map_err(|e| BusError::iox("send", self.name, e)))?;
         self.notify()?;
         Ok(n)
     }
@@ -364,8 +440,9 @@ where
             .loan_slice_uninit(len)
             .map_err(|e| BusError::iox("loan slice", self.name, e))?;
         *sample.user_header_mut() = *header;
-        let n =
-            sample.write_from_fn(value).send().map_err(|e| BusError::iox("send", self.name, e))?;
+        let sample = sample.write_from_fn(value);
+        let t = std::time::Instant::now();
+        let n = self.sent(t, sample.send().map_err(|e| BusError::iox("send", self.name, e)))?;
         self.notify()?;
         Ok(n)
     }
@@ -387,7 +464,8 @@ where
         fill(&mut header, sample.payload_mut())?;
         check_len(self.name, &header, len)?;
         *sample.user_header_mut() = header;
-        let n = sample.send().map_err(|e| BusError::iox("send", self.name, e))?;
+        let t = std::time::Instant::now();
+        let n = self.sent(t, sample.send().map_err(|e| BusError::iox("send", self.name, e)))?;
         self.notify()?;
         Ok(n)
     }

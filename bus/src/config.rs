@@ -12,6 +12,10 @@ use iceoryx2::prelude::{FileName, SemanticString};
 
 use crate::error::BusError;
 
+/// How long a stage waits for a full reader when it sends a sample that reader must not miss
+/// (an end of stream, a gap marker; [`crate::BusPublisher::patiently`]).
+pub const MARKER_SEND_TIMEOUT: Duration = Duration::from_secs(60);
+
 /// What a publisher does when a subscriber's buffer is full.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Overflow {
@@ -89,6 +93,10 @@ impl Default for BusConfig {
             // for their axles. The history, as deep as a reader's buffer, gives a reader
             // restarted after a crash every event its predecessor had queued (when the source
             // can wait, the filter then waits for the new reader; live, events are sparse).
+            // Live, a reader's buffer is the slack: when it is full the filter waits only
+            // 50 ms for it (then the event is not delivered to that reader, counted, and
+            // reported downstream as a gap), so a slow identify or weigh never paces the
+            // filter, which would back the raw stream up into acquisition.
             event: Qos {
                 history_size: 32,
                 subscriber_buffer: 32,
@@ -96,7 +104,7 @@ impl Default for BusConfig {
                 max_publishers: 2,
                 max_subscribers: 4,
                 max_nodes: 8,
-                overflow: bp(2000),
+                overflow: bp(50),
             },
             axles: Qos {
                 history_size: 64,

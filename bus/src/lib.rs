@@ -28,7 +28,7 @@ pub use channel::{
     BusPublisher, BusSubscriber, Channel, EVENT_ID_MAX, EVENT_NOTIFIER_DEAD, EVENT_SAMPLE_SENT,
     Receive, SliceHeader,
 };
-pub use config::{BusConfig, Overflow, Qos};
+pub use config::{BusConfig, MARKER_SEND_TIMEOUT, Overflow, Qos};
 pub use error::BusError;
 pub use stage::{
     Flow, Inlet, OnSample, StageExit, StageSettings, on_sample, request_termination, run_stage,

@@ -70,11 +70,29 @@ pub struct StageSettings {
     /// A stage warns when its main input stays silent this long (`None`: never). Applied
     /// by the stages, not by [`run_stage`].
     pub silence_warn: Option<Duration>,
+    /// An artificial delay after each sample of the stage's main input (zero: none): makes
+    /// a stage slower than its input, to test and measure back-pressure. Applied by the
+    /// stages ([`StageSettings::pause_after_input`]), not by [`run_stage`].
+    pub work_delay: Duration,
 }
 
 impl Default for StageSettings {
     fn default() -> Self {
-        Self { wake_interval: Duration::from_millis(200), stop: None, silence_warn: None }
+        Self {
+            wake_interval: Duration::from_millis(200),
+            stop: None,
+            silence_warn: None,
+            work_delay: Duration::ZERO,
+        }
+    }
+}
+
+impl StageSettings {
+    /// Sleeps for [`StageSettings::work_delay`] (a stage calls it after each main input).
+    pub fn pause_after_input(&self) {
+        if !self.work_delay.is_zero() {
+            std::thread::sleep(self.work_delay);
+        }
     }
 }
 

@@ -93,6 +93,50 @@ fn ipc_backpressure_waits_for_a_slow_reader_and_loses_nothing() {
     cleanup_prefix(&prefix);
 }
 
+#[test]
+fn a_reader_full_for_a_whole_timeout_is_given_up_at_once_until_it_drains() {
+    // Buffer of 2 and a reader that does not read: the third send waits the 1 s timeout and
+    // fails; the fourth fails at once (the breaker); once the reader drained, sends reach it
+    // again and a full buffer is waited for again.
+    let prefix = unique_prefix("brk");
+    let p = prefix.clone();
+    watchdog(30, move || {
+        let mut cfg = BusConfig::with_prefix(p);
+        cfg.axles.subscriber_buffer = 2;
+        cfg.axles.history_size = 0;
+        let timeout = Duration::from_secs(1);
+        cfg.axles.overflow = Overflow::Backpressure { timeout };
+        let node = cfg.node::<I>("brk").expect("node");
+        let ax = services::axles(&node, &cfg).expect("axles");
+        let sub = ax.subscriber().expect("sub");
+        let publ = ax.publisher().expect("pub");
+        sub.update_connections().expect("connect");
+        let rec = |id| AxlesRecord { event_id: id, ..AxlesRecord::default() };
+        let timed = |id| {
+            let t = std::time::Instant::now();
+            let r = publ.send(&rec(id));
+            (r.is_ok(), t.elapsed())
+        };
+        assert!(timed(0).0 && timed(1).0, "room for two");
+        let (ok, waited) = timed(2);
+        assert!(!ok && waited >= timeout, "waited {waited:?} for the full reader, then failed");
+        assert_eq!(publ.tripped_receivers(), 1);
+        let (ok, waited) = timed(3);
+        assert!(!ok && waited < timeout / 2, "tripped: given up at once ({waited:?})");
+        let mut got = Vec::new();
+        while let Some(a) = sub.receive().expect("receive") {
+            got.push(a.event_id);
+        }
+        assert_eq!(got, vec![0, 1]);
+        assert!(timed(4).0, "drained: reached again");
+        assert_eq!(publ.tripped_receivers(), 0, "re-armed");
+        assert!(timed(5).0);
+        let (ok, waited) = timed(6);
+        assert!(!ok && waited >= timeout, "a full buffer is waited for again ({waited:?})");
+    });
+    cleanup_prefix(&prefix);
+}
+
 /// The child process: a stage raw → axles over ipc, until SIGTERM. Does nothing unless
 /// started by `child_stage_exits_on_sigterm` (which sets the environment variable).
 #[test]

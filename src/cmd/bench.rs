@@ -153,6 +153,8 @@ fn plan(sc: &Scenario, args: &Args, in_process: bool, tag: &str) -> Result<Plan>
         bin_dir: run::bin_dir()?,
         // A benchmark measures a clean run: a crash fails it.
         restart: None,
+        stage_args: Vec::new(),
+        status_every: None,
     })
 }
 

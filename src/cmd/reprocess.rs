@@ -82,6 +82,8 @@ pub fn run_args(args: &Args) -> run::Args {
         no_raw_log: true,
         range: args.range.clone(),
         no_restart: false,
+        stage_arg: Vec::new(),
+        status_every: 60.0,
     }
 }
 

@@ -114,6 +114,29 @@ pub struct Args {
     /// Do not restart a filter, identify or weigh stage that crashes (the run fails instead).
     #[arg(long)]
     pub no_restart: bool,
+    /// An extra argument for one consumer stage's process, `STAGE=ARG` (STAGE: filter,
+    /// identify or weigh; repeatable; kept on restarts), e.g. `identify=--delay-ms=300` for an
+    /// identify stage slowed by 300 ms per event, or `weigh=--log-level=debug`.
+    #[arg(long, value_name = "STAGE=ARG", value_parser = parse_stage_arg)]
+    pub stage_arg: Vec<(String, String)>,
+    /// Print a status line on stderr this often (s; 0 = never): vehicles, gap records by
+    /// reason, seconds of signal seen, events in the pipeline, a raw stream gone silent.
+    #[arg(long, default_value_t = 60.0)]
+    pub status_every: f64,
+}
+
+/// Parses `STAGE=ARG` of `--stage-arg`.
+fn parse_stage_arg(s: &str) -> Result<(String, String), String> {
+    let (stage, arg) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{s:?}: expected STAGE=ARG, e.g. identify=--delay-ms=300"))?;
+    if !["filter", "identify", "weigh"].contains(&stage) {
+        return Err(format!("{stage:?}: the stage must be filter, identify or weigh"));
+    }
+    if arg.is_empty() {
+        return Err(format!("{s:?}: the argument is empty"));
+    }
+    Ok((stage.to_string(), arg.to_string()))
 }
 
 /// Which part of a raw log to replay (`bwim-replay --raw-log DIR` options, as given).
@@ -228,6 +251,10 @@ pub struct Plan {
     pub bin_dir: PathBuf,
     /// Restart crashed consumer stages (`None`: a crash fails the run).
     pub restart: Option<supervise::Restart>,
+    /// Extra arguments of consumer stages (stage, argument), after the common ones.
+    pub stage_args: Vec<(String, String)>,
+    /// Print a status line this often (`None`: never).
+    pub status_every: Option<Duration>,
 }
 
 /// What a run produced.
@@ -278,6 +305,12 @@ pub fn run(args: &Args) -> Result<()> {
         Some(d) => Some(Duration::from_secs_f64(d)),
         None => None,
     };
+    if !(args.status_every.is_finite() && args.status_every >= 0.0) {
+        bail!("--status-every must be ≥ 0 s (0 = never), got {}", args.status_every);
+    }
+    if args.in_process && !args.stage_arg.is_empty() {
+        bail!("--stage-arg passes arguments to stage processes: not with --in-process");
+    }
     let raw_log = raw_log_choice(args, &source, &site, &site_file);
     if raw_log.is_some() && args.in_process {
         eprintln!("bwim run: --in-process writes no raw log");
@@ -300,6 +333,8 @@ pub fn run(args: &Args) -> Result<()> {
         raw_log: raw_log.filter(|_| !args.in_process),
         bin_dir: bin_dir()?,
         restart: (!args.no_restart).then(supervise::Restart::default),
+        stage_args: args.stage_arg.clone(),
+        status_every: (args.status_every > 0.0).then(|| Duration::from_secs_f64(args.status_every)),
     };
     let report = execute(&plan)?;
     let latency_file = args.latency.clone().unwrap_or_else(|| run_dir.join("latency.json"));
@@ -445,6 +480,7 @@ pub fn consumer_spec(plan: &Plan, stage: &str) -> ChildSpec {
             args.push(r.clone().into());
         }
     }
+    args.extend(plan.stage_args.iter().filter(|(s, _)| s == stage).map(|(_, a)| a.into()));
     ChildSpec { stage: stage.into(), program: stage_exe(plan, stage), args }
 }
 
@@ -582,8 +618,12 @@ pub fn execute(plan: &Plan) -> Result<Report> {
     // The books of event against vehicle need our weigher (an external one sends no
     // EVENT_DONE markers).
     let books = !plan.external.iter().any(|e| e == "weigh");
-    let watch =
-        Watch { keep_records: plan.keep_records, raw: plan.watch_raw || books, events: books };
+    let watch = Watch {
+        keep_records: plan.keep_records,
+        raw: plan.watch_raw || books,
+        events: books,
+        status_every: plan.status_every,
+    };
     let monitor = Monitor::start::<ipc::Service>(config, watch, is_end_marker, sup.sender())?;
     let result = supervise_processes(plan, &mut sup, monitor.progress());
     let killed = sup.shutdown();
@@ -625,6 +665,7 @@ fn report_not_weighed(plan: &Plan, spans: &[EventSpan], seen: &mut Seen) -> Resu
             sink.write(&rec).with_context(|| format!("gap record of event {}", e.event_id))?;
         }
         seen.gap_records += 1;
+        *seen.gap_reasons.entry(bwim_bus::gap_reason::NOT_WEIGHED).or_default() += 1;
         if plan.keep_records {
             seen.records.push(w);
         }
@@ -800,6 +841,18 @@ impl Throughput {
     }
 }
 
+/// Short name of a gap reason code (`bwim_bus::gap_reason`) for the summary.
+pub fn gap_reason_name(code: u32) -> &'static str {
+    use bwim_bus::gap_reason as g;
+    match code {
+        g::NOT_FILTERED => "not searched",
+        g::NOT_IDENTIFIED => "not identified",
+        g::NOT_WEIGHED => "not weighed",
+        g::SAMPLES_MISSING => "samples missing",
+        _ => "other",
+    }
+}
+
 fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
     let s = &r.seen;
     if vehicles_table && !s.records.is_empty() {
@@ -858,9 +911,15 @@ fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
         println!("stages restarted after a crash: {}", parts.join(", "));
     }
     if s.gap_records > 0 {
+        let reasons: Vec<String> = s
+            .gap_reasons
+            .iter()
+            .map(|(&code, n)| format!("{} {n}", gap_reason_name(code)))
+            .collect();
         println!(
-            "gaps: {} gap record(s) (spans or events not weighed: vehicles may be missing there; {} found at the end)",
+            "gaps: {} gap record(s) (spans or events not weighed: vehicles may be missing there): {}; {} found at the end",
             s.gap_records,
+            reasons.join(", "),
             r.not_weighed.len()
         );
     }

@@ -295,6 +295,8 @@ pub fn run(args: &Args) -> Result<()> {
         raw_log: (!args.no_raw_log).then(|| run_dir.join("bwim-raw")),
         bin_dir: run::bin_dir()?,
         restart: Some(supervise::Restart::default()),
+        stage_args: Vec::new(),
+        status_every: None,
     };
     let stop = Arc::new(AtomicBool::new(false));
     let thread = {
@@ -342,11 +344,8 @@ fn summary(
     shm_left: usize,
 ) -> Value {
     let seen = &report.seen;
-    let mut reasons: BTreeMap<String, u64> = BTreeMap::new();
-    for r in seen.records.iter().filter(|r| r.flags & vehicle_flags::GAP != 0) {
-        let flag = bwim_stages::convert::gap_flag(r.vehicle_index);
-        *reasons.entry(flag.trim_start_matches("gap: ").to_string()).or_default() += 1;
-    }
+    let reasons: BTreeMap<&str, u64> =
+        seen.gap_reasons.iter().map(|(&code, &n)| (super::run::gap_reason_name(code), n)).collect();
     let mut memory = serde_json::Map::new();
     let mut growth_max: Option<f64> = None;
     for (stage, procs) in &chaos.memory {

@@ -56,6 +56,8 @@ pub struct Seen {
     pub last_vehicle_ns: u64,
     /// `GAP` records seen on **vehicle** (kept in [`Seen::records`] too, if records are kept).
     pub gap_records: u64,
+    /// Gap records per reason (`gap_reason` code, count), in code order.
+    pub gap_reasons: std::collections::BTreeMap<u32, u64>,
     /// `EVENT_DONE` markers seen.
     pub events_done: u64,
 }
@@ -186,6 +188,9 @@ pub struct Watch {
     pub raw: bool,
     /// Keep the books of **event** against **vehicle** ([`Progress`]).
     pub events: bool,
+    /// Print a status line on stderr this often (`None`: never): vehicles, gaps by reason,
+    /// signal seen, events in the pipeline, and a raw stream gone silent.
+    pub status_every: Option<Duration>,
 }
 
 /// Whether a vehicle record is an end-of-stream marker rather than a vehicle.
@@ -233,6 +238,34 @@ impl Monitor {
         self.stop.store(true, Ordering::SeqCst);
         self.handle.join().map_err(|_| anyhow!("the vehicle monitor thread panicked"))?
     }
+}
+
+/// Raw silent at least this long is said so in the status line.
+const RAW_SILENT_STATUS: Duration = Duration::from_secs(10);
+
+/// One status line of a running pipeline ([`Watch::status_every`]).
+fn status_line(s: &Seen, watch: Watch, books: &SharedProgress) -> String {
+    let mut line = format!("{} vehicle(s), {} gap record(s)", s.vehicles, s.gap_records);
+    if !s.gap_reasons.is_empty() {
+        let reasons: Vec<String> = s
+            .gap_reasons
+            .iter()
+            .map(|(&c, n)| format!("{} {n}", crate::cmd::run::gap_reason_name(c)))
+            .collect();
+        line.push_str(&format!(" ({})", reasons.join(", ")));
+    }
+    if watch.raw && s.raw_rate_hz > 0.0 {
+        line.push_str(&format!(", {:.0} s of signal", s.raw_frames as f64 / s.raw_rate_hz));
+    }
+    if watch.events {
+        let (open, ended) = with_progress(books, |p| (p.open.len(), p.raw_ended_at.is_some()));
+        line.push_str(&format!(", {open} event(s) in the pipeline"));
+        let quiet = bwim_bus::clock::monotonic_ns().saturating_sub(s.raw_last_ns);
+        if !ended && s.raw_last_ns > 0 && quiet >= RAW_SILENT_STATUS.as_nanos() as u64 {
+            line.push_str(&format!(", raw silent for {:.0} s", quiet as f64 / 1e9));
+        }
+    }
+    line
 }
 
 fn count_publishers<S: Service>(node: &bwim_bus::iceoryx2::node::Node<S>) -> Option<usize> {
@@ -320,6 +353,7 @@ where
         }
         if r.flags & vehicle_flags::GAP != 0 {
             s.gap_records += 1;
+            *s.gap_reasons.entry(r.vehicle_index).or_default() += 1;
             if keep {
                 s.records.push(*r);
             }
@@ -332,6 +366,15 @@ where
             s.records.push(*r);
         }
     };
+    let status_at = std::cell::Cell::new(std::time::Instant::now());
+    let status = || {
+        let Some(every) = watch.status_every else { return };
+        if status_at.get().elapsed() < every {
+            return;
+        }
+        status_at.set(std::time::Instant::now());
+        eprintln!("bwim run: status: {}", status_line(&seen.borrow(), watch, books));
+    };
     let check_publishers = || match count_publishers(&node) {
         Some(0) if *publisher_seen.borrow() => end("the vehicle publisher left"),
         Some(n) if n > 0 => *publisher_seen.borrow_mut() = true,
@@ -339,10 +382,12 @@ where
     };
     let mut inlet = on_sample(&sub, |sample| {
         take(sample.payload());
+        status();
         Flow::Continue
     })
     .with_deadline(Duration::from_millis(250), || {
         check_publishers();
+        status();
         Flow::Continue
     });
     let take_event = |h: &EventHeader| {

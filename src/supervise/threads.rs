@@ -41,7 +41,12 @@ pub fn execute(plan: &Plan) -> Result<Report> {
         bail!("--external needs the multi-process pipeline (drop --in-process)");
     }
     let mut sup = Supervisor::new(Settings::default())?;
-    let watch = Watch { keep_records: plan.keep_records, raw: plan.watch_raw, events: false };
+    let watch = Watch {
+        keep_records: plan.keep_records,
+        raw: plan.watch_raw,
+        events: false,
+        status_every: plan.status_every,
+    };
     let monitor = Monitor::start::<L>(&plan.bus, watch, is_end_marker, sup.sender())?;
     let stop_all = Arc::new(AtomicBool::new(false));
     let stop_source = Arc::new(AtomicBool::new(false));

@@ -32,7 +32,7 @@ pub struct Common {
     #[arg(long, default_value = "info")]
     pub log_level: Level,
     /// Longest one send waits for a full subscriber before the sample counts as undelivered
-    /// (ms). Default: the bus's (raw 500, event 2000, axles and vehicle 1000), so a live
+    /// (ms). Default: the bus's (raw 500, event 50, axles and vehicle 1000), so a live
     /// source never waits long on a slow stage; `bwim run` gives replays a long one, since a
     /// file can wait.
     #[arg(long)]
@@ -41,6 +41,11 @@ pub struct Common {
     /// stays silent this long (s); 0 = never.
     #[arg(long, default_value_t = 60.0)]
     pub silence_warn_s: f64,
+    /// Sleep this long after each input of the stage (a raw block for the filter, an event
+    /// for identify and weigh), ms: an artificially slow stage, to test and measure
+    /// back-pressure. Default 0.
+    #[arg(long, default_value_t = 0)]
+    pub delay_ms: u64,
 }
 
 impl Common {
@@ -67,7 +72,11 @@ impl Common {
             anyhow::bail!("--silence-warn-s must be ≥ 0 (0 = never), got {s}");
         }
         let silence_warn = (s > 0.0).then(|| std::time::Duration::from_secs_f64(s));
-        Ok(StageSettings { silence_warn, ..StageSettings::default() })
+        Ok(StageSettings {
+            silence_warn,
+            work_delay: std::time::Duration::from_millis(self.delay_ms),
+            ..StageSettings::default()
+        })
     }
 }
 

@@ -233,8 +233,14 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
 pub fn gap_flag(reason: u32) -> &'static str {
     match reason {
         gap_reason::NOT_FILTERED => "gap: not searched for vehicles (the filter stage was down)",
-        gap_reason::NOT_IDENTIFIED => "gap: not identified (the identify stage was down)",
-        gap_reason::NOT_WEIGHED => "gap: not weighed (the weigh stage was down)",
+        gap_reason::NOT_IDENTIFIED => {
+            "gap: not identified (no axles came: the identify stage was down, or too slow and \
+             the event was dropped for it)"
+        }
+        gap_reason::NOT_WEIGHED => {
+            "gap: not weighed (no outcome came: the weigh stage was down, or too slow, or the \
+             run stopped first)"
+        }
         gap_reason::SAMPLES_MISSING => "gap: raw samples missing (dropped before the filter)",
         _ => "gap",
     }

@@ -26,8 +26,8 @@ use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::services::{self, EventChannel};
 use bwim_bus::{
-    BusConfig, BusPublisher, EventHeader, Flow, RawHeader, Stage, StageExit, StageSettings, Trace,
-    clock, on_sample, run_stage,
+    BusConfig, BusPublisher, EventHeader, Flow, MARKER_SEND_TIMEOUT, RawHeader, Stage, StageExit,
+    StageSettings, Trace, clock, on_sample, run_stage,
 };
 use bwim_filter::{Event, EventDetector};
 use bwim_site::Site;
@@ -155,7 +155,7 @@ impl FilterState {
             "{why}: samples {from}..{to} ({:.1} s) were not searched; gap event {id} sent",
             (to - from) as f64 / h.sample_rate_hz
         );
-        if let Err(e) = out.send_slice(&g, &[]) {
+        if let Err(e) = out.patiently(MARKER_SEND_TIMEOUT, |o| o.send_slice(&g, &[])) {
             self.report.undelivered += 1;
             log_warn!("gap event {id} not delivered: {e}");
         }
@@ -324,7 +324,7 @@ impl FilterState {
         let mut h = end_of_stream_header(self.next_event_id, channels, fs);
         h.trace.set_in(Stage::Filter, t_in);
         h.trace.set_out(Stage::Filter, clock::monotonic_ns());
-        if let Err(e) = out.send_slice(&h, &[]) {
+        if let Err(e) = out.patiently(MARKER_SEND_TIMEOUT, |o| o.send_slice(&h, &[])) {
             log_warn!("end of stream not delivered on event: {e}");
         }
         self.report.end_of_stream = true;
@@ -392,7 +392,7 @@ impl FilterState {
             eos.trace = h.trace;
             eos.trace.set_in(Stage::Filter, t_in);
             eos.trace.set_out(Stage::Filter, clock::monotonic_ns());
-            if let Err(e) = out.send_slice(&eos, &[]) {
+            if let Err(e) = out.patiently(MARKER_SEND_TIMEOUT, |o| o.send_slice(&eos, &[])) {
                 log_warn!("end of stream not delivered on event: {e}");
             }
             self.report.end_of_stream = true;
@@ -460,7 +460,9 @@ where
         let mut inlet = on_sample(&input, |s| {
             silence.heard();
             let h = *s.user_header();
-            state.on_raw(&h, s.payload(), &output)
+            let flow = state.on_raw(&h, s.payload(), &output);
+            settings.pause_after_input();
+            flow
         });
         if let Some(d) = settings.silence_warn {
             inlet = inlet.with_deadline(d, || silence.missed());

@@ -14,8 +14,8 @@ use bwim_bus::iceoryx2::port::listener::Listener;
 use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::{
-    AxlesRecord, BusConfig, BusPublisher, EventHeader, Flow, Stage, StageExit, StageSettings,
-    Trace, clock, event_flags, on_sample, run_stage, services,
+    AxlesRecord, BusConfig, BusPublisher, EventHeader, Flow, MARKER_SEND_TIMEOUT, Stage, StageExit,
+    StageSettings, Trace, axle_flags, clock, event_flags, on_sample, run_stage, services,
 };
 use bwim_site::Site;
 
@@ -73,7 +73,12 @@ impl IdentifyState {
     fn send<S: Service>(&mut self, out: &AxlesPublisher<S>, mut r: AxlesRecord, t_in: u64) {
         r.trace.set_in(Stage::Identify, t_in);
         r.trace.set_out(Stage::Identify, clock::monotonic_ns());
-        match out.send(&r) {
+        let sent = if r.flags & axle_flags::END_OF_STREAM != 0 {
+            out.patiently(MARKER_SEND_TIMEOUT, |o| o.send(&r))
+        } else {
+            out.send(&r)
+        };
+        match sent {
             Ok(n) if n > 0 => {}
             Ok(_) => self.report.undelivered += 1,
             Err(e) => {
@@ -180,7 +185,9 @@ where
             if skip {
                 return Flow::Continue;
             }
-            state.borrow_mut().on_event(&h, s.payload(), &output)
+            let flow = state.borrow_mut().on_event(&h, s.payload(), &output);
+            settings.pause_after_input();
+            flow
         });
         if resume.input_ended {
             // A restart after the end of the event stream: take what the service's history

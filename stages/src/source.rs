@@ -37,6 +37,9 @@ pub struct SourceReport {
     pub samples: u64,
     /// Sends that reached no subscriber or failed (backpressure timeout, no consumer).
     pub undelivered: u64,
+    /// The longest one send took, waiting for a full reader included (a live source that
+    /// was never held back shows well under a millisecond; the raw timeout is 500 ms).
+    pub longest_send: std::time::Duration,
     /// The end-of-stream marker was sent.
     pub end_of_stream: bool,
     /// Stopped by a signal.
@@ -211,6 +214,7 @@ impl<S: Service> RawSource<S> {
                 }
             }
         }
+        self.report.longest_send = self.publisher.longest_send();
         self.sequence += 1;
         self.next_sample += frames as u64;
         if frames > 0 {

@@ -32,9 +32,9 @@ use bwim_bus::iceoryx2::port::listener::Listener;
 use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::{
-    AxlesRecord, BusConfig, BusPublisher, EventHeader, Flow, Stage, StageExit, StageSettings,
-    Trace, VehicleRecord as WireVehicle, axle_flags, clock, event_flags, gap_reason, on_sample,
-    run_stage, services,
+    AxlesRecord, BusConfig, BusPublisher, EventHeader, Flow, MARKER_SEND_TIMEOUT, Stage, StageExit,
+    StageSettings, Trace, VehicleRecord as WireVehicle, axle_flags, clock, event_flags, gap_reason,
+    on_sample, run_stage, services,
 };
 use bwim_site::Site;
 
@@ -292,7 +292,7 @@ impl WeighState {
         w.trace = h.trace;
         w.trace.stamp_in(Stage::Weigh);
         w.trace.stamp_out(Stage::Weigh);
-        if let Err(e) = out.send(&w) {
+        if let Err(e) = out.patiently(MARKER_SEND_TIMEOUT, |o| o.send(&w)) {
             self.report.undelivered += 1;
             log_warn!("gap record of event {} not delivered: {e}", h.event_id);
         }
@@ -408,7 +408,9 @@ impl WeighState {
         trace.stamp_in(Stage::Weigh);
         trace.stamp_out(Stage::Weigh);
         let last_id = self.report.events;
-        if let Err(e) = out.send(&end_of_stream_vehicle(last_id, trace)) {
+        if let Err(e) =
+            out.patiently(MARKER_SEND_TIMEOUT, |o| o.send(&end_of_stream_vehicle(last_id, trace)))
+        {
             log_warn!("end of stream not delivered on vehicle: {e}");
         }
         self.report.end_of_stream = true;
@@ -475,7 +477,9 @@ where
         let mut on_event = on_sample(&events, |s| {
             silence.heard();
             let h = *s.user_header();
-            state.borrow_mut().on_event(&h, s.payload(), &output)
+            let flow = state.borrow_mut().on_event(&h, s.payload(), &output);
+            settings.pause_after_input();
+            flow
         });
         let mut on_axles = on_sample(&axles, |s| state.borrow_mut().on_axles(&s, &output));
         // A restart after the end of an input: what the service's history still holds comes
