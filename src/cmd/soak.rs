@@ -16,7 +16,9 @@
 //! which a clean run of the same traffic has too: compare with `--kill-every 0`.
 //! Memory growth per stage is that of its longest-lived process (a restarted stage starts
 //! afresh), from its first sample after `--warm-up` to its last; `rss_growth_pct` is the
-//! largest. Shared-memory files of the run's prefix left after it are counted.
+//! largest. `VmRSS` counts the touched pages of iceoryx2's shared segments too (`RssShmem`,
+//! bounded by the QoS, and growing as a publisher's pool is first used); `anon_growth_pct` is
+//! the growth of private memory alone (`RssAnon`: the heap, where a leak would show). Shared-memory files of the run's prefix left after it are counted.
 //!
 //! The acquire simulator writes the raw log (in the run directory, removed at the end unless
 //! `--keep-raw-log`): a restarted filter reads from it what its killed predecessor had not
@@ -101,8 +103,21 @@ fn stage_pids(stage: &str, prefix: &str) -> Vec<i32> {
     out
 }
 
-/// `VmRSS` and `VmHWM` of a process (kB).
-fn memory_kb(pid: i32) -> Option<(u64, u64)> {
+/// Memory of a process now (kB, from `/proc/<pid>/status`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct MemoryNow {
+    /// `VmRSS`: resident, of every kind.
+    rss: u64,
+    /// `VmHWM`: the peak of `VmRSS`.
+    hwm: u64,
+    /// `RssAnon`: resident private memory (heap, stacks): where a leak shows.
+    anon: u64,
+    /// `RssShmem`: resident shared memory (iceoryx2's segments, bounded by the QoS).
+    shmem: u64,
+}
+
+/// The memory of process `pid` now.
+fn memory_kb(pid: i32) -> Option<MemoryNow> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let field = |name: &str| {
         status
@@ -111,15 +126,22 @@ fn memory_kb(pid: i32) -> Option<(u64, u64)> {
             .and_then(|v| v.split_whitespace().next())
             .and_then(|v| v.parse::<u64>().ok())
     };
-    Some((field("VmRSS:")?, field("VmHWM:")?))
+    Some(MemoryNow {
+        rss: field("VmRSS:")?,
+        hwm: field("VmHWM:")?,
+        anon: field("RssAnon:").unwrap_or(0),
+        shmem: field("RssShmem:").unwrap_or(0),
+    })
 }
 
 /// Memory of one process of a stage.
 #[derive(Debug, Clone, Copy)]
 struct ProcessMemory {
     started: Instant,
-    first_kb: Option<u64>,
-    last_kb: u64,
+    /// The first sample after the warm-up.
+    first: Option<MemoryNow>,
+    /// The last sample.
+    last: MemoryNow,
     peak_kb: u64,
     last_seen: Instant,
 }
@@ -148,21 +170,21 @@ fn chaos(prefix: &str, kill_every: f64, warm_up: Duration, seed: u64, stop: &Ato
             sampled = now;
             for stage in TARGETS {
                 for pid in stage_pids(stage, prefix) {
-                    let Some((rss, hwm)) = memory_kb(pid) else { continue };
+                    let Some(mem) = memory_kb(pid) else { continue };
                     let m = c.memory.entry(stage.into()).or_default().entry(pid).or_insert(
                         ProcessMemory {
                             started: now,
-                            first_kb: None,
-                            last_kb: rss,
-                            peak_kb: hwm,
+                            first: None,
+                            last: mem,
+                            peak_kb: mem.hwm,
                             last_seen: now,
                         },
                     );
-                    if m.first_kb.is_none() && now.duration_since(m.started) >= warm_up {
-                        m.first_kb = Some(rss);
+                    if m.first.is_none() && now.duration_since(m.started) >= warm_up {
+                        m.first = Some(mem);
                     }
-                    m.last_kb = rss;
-                    m.peak_kb = m.peak_kb.max(hwm);
+                    m.last = mem;
+                    m.peak_kb = m.peak_kb.max(mem.hwm);
                     m.last_seen = now;
                 }
             }
@@ -348,28 +370,41 @@ fn summary(
         seen.gap_reasons.iter().map(|(&code, &n)| (super::run::gap_reason_name(code), n)).collect();
     let mut memory = serde_json::Map::new();
     let mut growth_max: Option<f64> = None;
+    let mut anon_max: Option<f64> = None;
     for (stage, procs) in &chaos.memory {
         let longest = procs
             .values()
-            .filter(|m| m.first_kb.is_some())
+            .filter(|m| m.first.is_some())
             .max_by_key(|m| m.last_seen.duration_since(m.started));
         let peak = procs.values().map(|m| m.peak_kb).max().unwrap_or(0);
-        let (start, end) = longest.map_or((None, None), |m| (m.first_kb, Some(m.last_kb)));
+        let (start, end) = longest.map_or((None, None), |m| (m.first, Some(m.last)));
+        let pct = |s: u64, e: u64| (s > 0).then(|| (e as f64 - s as f64) / s as f64 * 100.0);
         let growth = match (start, end) {
-            (Some(s), Some(e)) if s > 0 => Some((e as f64 - s as f64) / s as f64 * 100.0),
+            (Some(s), Some(e)) => pct(s.rss, e.rss),
+            _ => None,
+        };
+        let anon_growth = match (start, end) {
+            (Some(s), Some(e)) => pct(s.anon, e.anon),
             _ => None,
         };
         if let Some(g) = growth {
             growth_max = Some(growth_max.map_or(g, |m: f64| m.max(g)));
         }
+        if let Some(g) = anon_growth {
+            anon_max = Some(anon_max.map_or(g, |m: f64| m.max(g)));
+        }
         memory.insert(
             stage.clone(),
             json!({
                 "processes": procs.len(),
-                "rss_start_kb": start,
-                "rss_end_kb": end,
+                "rss_start_kb": start.map(|m| m.rss),
+                "rss_end_kb": end.map(|m| m.rss),
                 "peak_rss_kb": peak,
                 "rss_growth_pct": growth,
+                "anon_start_kb": start.map(|m| m.anon),
+                "anon_end_kb": end.map(|m| m.anon),
+                "anon_growth_pct": anon_growth,
+                "shmem_end_kb": end.map(|m| m.shmem),
                 "longest_process_s": longest.map(|m| m.last_seen.duration_since(m.started).as_secs_f64()),
             }),
         );
@@ -398,6 +433,7 @@ fn summary(
         "restarts": report.restarts.iter().cloned().collect::<BTreeMap<String, u32>>(),
         "memory": memory,
         "rss_growth_pct": growth_max,
+        "anon_growth_pct": anon_max,
         "shm_files_left": shm_left,
     })
 }

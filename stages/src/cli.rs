@@ -17,7 +17,7 @@ use bwim_site::Site;
 use crate::filter_stage::{Resume, run_filter};
 use crate::identify_stage::{IdentifyResume, run_identify};
 use crate::log::{self, Level};
-use crate::weigh_stage::{WeighOptions, run_weigh};
+use crate::weigh_stage::{DEFAULT_MAX_PENDING, WeighOptions, run_weigh};
 
 /// Options every bwim process takes.
 #[derive(Debug, Clone, clap::Args)]
@@ -190,8 +190,10 @@ pub struct WeighArgs {
     #[arg(long)]
     axles_ended: bool,
     /// Give up an event whose axles have not come after this many newer events (a GAP record,
-    /// reason NOT_IDENTIFIED).
-    #[arg(long, default_value_t = 256)]
+    /// reason NOT_IDENTIFIED). Default 128: identify holds at most its 32-event buffer, and
+    /// a restarted one gets at most the 32 events of history, so axles still to come are
+    /// within about 64 newer events.
+    #[arg(long, default_value_t = DEFAULT_MAX_PENDING)]
     max_pending: usize,
 }
 

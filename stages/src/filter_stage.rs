@@ -36,6 +36,7 @@ use crate::error::StageError;
 use crate::event_window::{
     end_of_stream_header, event_header, gap_header, lowpass_for, wire_value,
 };
+use crate::heap::HeapTrim;
 use crate::linger::{DEFAULT_LINGER, linger_serving};
 use crate::silence::Silence;
 use crate::{log_info, log_warn};
@@ -457,10 +458,12 @@ where
     }
     let exit = {
         let silence = Silence::new("raw samples", settings.silence_warn.unwrap_or_default());
+        let heap = HeapTrim::default();
         let mut inlet = on_sample(&input, |s| {
             silence.heard();
             let h = *s.user_header();
             let flow = state.on_raw(&h, s.payload(), &output);
+            heap.after_input();
             settings.pause_after_input();
             flow
         });

@@ -22,6 +22,7 @@ use bwim_site::Site;
 use crate::convert::{end_of_stream_axles, is_vehicle, no_vehicle_record};
 use crate::error::StageError;
 use crate::event_window::EventView;
+use crate::heap::HeapTrim;
 use crate::linger::{DEFAULT_LINGER, linger_serving};
 use crate::process::IdentifyStep;
 use crate::silence::{ENDED_INPUT_QUIET, Silence};
@@ -173,6 +174,7 @@ where
     let state = RefCell::new(IdentifyState::new(site)?);
     ready();
     let exit = {
+        let heap = HeapTrim::default();
         let silence = Silence::new(
             "events (a quiet road, or the filter stage)",
             settings.silence_warn.unwrap_or_default(),
@@ -186,6 +188,7 @@ where
                 return Flow::Continue;
             }
             let flow = state.borrow_mut().on_event(&h, s.payload(), &output);
+            heap.after_input();
             settings.pause_after_input();
             flow
         });

@@ -22,6 +22,7 @@ pub mod convert;
 mod error;
 pub mod event_window;
 pub mod filter_stage;
+pub mod heap;
 pub mod identify_stage;
 pub mod latency;
 pub mod linger;

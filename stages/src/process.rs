@@ -101,8 +101,10 @@ impl IdentifyStep {
 pub struct PreparedEvent {
     /// The event's header.
     pub header: EventHeader,
-    /// Channel-major low-passed samples (µε), or why the low-pass failed.
-    pub filtered: Result<Vec<f64>, String>,
+    /// Channel-major low-passed samples (µε), or why the low-pass failed. Kept as f32, like
+    /// the window on the bus (relative rounding 6·10⁻⁸, far below any strain noise): the
+    /// weigh stage holds one per event waiting for its axles, so this halves its memory.
+    pub filtered: Result<Vec<f32>, String>,
 }
 
 /// The class table of `site.classify`: its inline table, else its built-in scheme; `None` for
@@ -146,12 +148,12 @@ impl WeighStep {
     /// [`bwim_filter::filter_event`] does.
     pub fn prepare(&self, view: &EventView) -> PreparedEvent {
         let h = view.header;
-        let filtered = (|| -> Result<Vec<f64>, FilterError> {
+        let filtered = (|| -> Result<Vec<f32>, FilterError> {
             let mut lp = Lowpass::design(h.filter_order as usize, h.cutoff_hz, h.sample_rate_hz)?;
             let data = view.to_f64();
             let mut out = vec![0.0; data.len()];
             lp.filtfilt_channels(&data, view.channels(), &mut out)?;
-            Ok(out)
+            Ok(out.iter().map(|&v| v as f32).collect())
         })()
         .map_err(|e| PipelineError::Filter(e).to_string());
         PreparedEvent { header: *h, filtered }
@@ -169,11 +171,12 @@ impl WeighStep {
             return Ok(Vec::new());
         }
         let h = &event.header;
-        let filtered = event.filtered.as_ref().map_err(Clone::clone)?;
+        let filtered: Vec<f64> =
+            event.filtered.as_ref().map_err(Clone::clone)?.iter().map(|&v| f64::from(v)).collect();
         let fs = h.sample_rate_hz;
         let input: Vec<_> = vehicles.iter().map(|a| weigh_axles(a, h.first_sample, fs)).collect();
         let weights = (|| -> Result<_, PipelineError> {
-            let w = WeighWindow::new(filtered, h.channels as usize, fs)?;
+            let w = WeighWindow::new(&filtered, h.channels as usize, fs)?;
             Ok(self.weigher.weigh(&w, &input, None)?)
         })()
         .map_err(|e| e.to_string())?;

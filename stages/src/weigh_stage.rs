@@ -41,6 +41,7 @@ use bwim_site::Site;
 use crate::convert::{end_of_stream_vehicle, event_done_vehicle, gap_records, wire_vehicle};
 use crate::error::StageError;
 use crate::event_window::EventView;
+use crate::heap::HeapTrim;
 use crate::latency::{Latency, LatencyReport};
 use crate::linger::linger;
 use crate::process::{PreparedEvent, WeighStep};
@@ -58,7 +59,8 @@ pub struct WeighOptions {
     pub latency: Option<PathBuf>,
     /// Keep the records in [`WeighReport::records`] (in-process use, tests).
     pub collect: bool,
-    /// Joins waiting longer than this many newer events are given up (0 = 256).
+    /// Joins waiting longer than this many newer events are given up (0 =
+    /// [`DEFAULT_MAX_PENDING`]).
     pub max_pending: usize,
     /// After the end of stream, wait at most this long for the readers of **vehicle** to
     /// leave ([`crate::linger`]); 0 = not at all.
@@ -127,12 +129,17 @@ pub struct WeighState {
 
 type VehiclePublisher<S> = BusPublisher<S, WireVehicle, ()>;
 
+/// Default of [`WeighOptions::max_pending`]: twice what can legitimately be ahead of an
+/// event's axles (identify's 32-event buffer, plus the 32 events of history a restarted
+/// identify gets). Each held event is its low-passed window (f32), so this bounds memory.
+pub const DEFAULT_MAX_PENDING: usize = 128;
+
 impl WeighState {
     /// The state for `site`; opens the sinks.
     pub fn new(site: &Site, options: &WeighOptions) -> Result<Self, StageError> {
         let mut options = options.clone();
         if options.max_pending == 0 {
-            options.max_pending = 256;
+            options.max_pending = DEFAULT_MAX_PENDING;
         }
         Ok(WeighState {
             step: WeighStep::new(site)?,
@@ -470,6 +477,7 @@ where
     let state = RefCell::new(WeighState::new(site, options)?);
     ready();
     let exit = {
+        let heap = HeapTrim::default();
         let silence = Silence::new(
             "events (a quiet road, or the filter stage)",
             settings.silence_warn.unwrap_or_default(),
@@ -478,10 +486,15 @@ where
             silence.heard();
             let h = *s.user_header();
             let flow = state.borrow_mut().on_event(&h, s.payload(), &output);
+            heap.after_input();
             settings.pause_after_input();
             flow
         });
-        let mut on_axles = on_sample(&axles, |s| state.borrow_mut().on_axles(&s, &output));
+        let mut on_axles = on_sample(&axles, |s| {
+            let flow = state.borrow_mut().on_axles(&s, &output);
+            heap.after_input();
+            flow
+        });
         // A restart after the end of an input: what the service's history still holds comes
         // first; after a quiet second the input is taken as ended.
         let (event_ended, axles_ended) = options.inputs_ended;

@@ -1,0 +1,58 @@
+//! Giving freed heap memory back to the system.
+//!
+//! A stage's working set follows its backlog: the weigh stage holds the low-passed window of
+//! every event waiting for its axles, identify fits large matrices per event. glibc's
+//! allocator keeps what was freed for reuse, and fragmentation keeps most of it from ever
+//! being returned, so a process's resident memory stays near the peak of its worst backlog
+//! (the 24 h soak: weigh 44 → 139 MB). [`HeapTrim::after_input`], called after each input,
+//! runs glibc's `malloc_trim(0)` at most once per interval, returning free pages to the
+//! system (a walk of the heap: about a millisecond for 100 MB). Elsewhere than glibc it does
+//! nothing.
+
+use std::cell::Cell;
+use std::time::{Duration, Instant};
+
+/// Trim interval of the stages.
+pub const TRIM_EVERY: Duration = Duration::from_secs(5);
+
+/// Trims the heap at most once per interval.
+#[derive(Debug)]
+pub struct HeapTrim {
+    every: Duration,
+    last: Cell<Instant>,
+}
+
+impl HeapTrim {
+    /// Trims at most once per `every`.
+    pub fn new(every: Duration) -> Self {
+        HeapTrim { every, last: Cell::new(Instant::now()) }
+    }
+
+    /// Call after each input: trims if the interval has passed.
+    pub fn after_input(&self) {
+        if self.last.get().elapsed() >= self.every {
+            self.last.set(Instant::now());
+            trim();
+        }
+    }
+}
+
+impl Default for HeapTrim {
+    fn default() -> Self {
+        Self::new(TRIM_EVERY)
+    }
+}
+
+/// Returns the free memory at the top of the heap and in free chunks to the system.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+pub fn trim() {
+    // SAFETY: malloc_trim only walks and releases the allocator's free memory; it takes the
+    // allocator's own locks and is safe to call at any time.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
+/// Elsewhere than glibc: nothing to do.
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+pub fn trim() {}
