@@ -9,9 +9,11 @@
 //! (`VmRSS`, `VmHWM` in `/proc/<pid>/status`) every few seconds.
 //!
 //! At the end, each true vehicle is either *matched* (a vehicle record in its lane whose entry
-//! time is within 2 s, the `bwim eval` rule), *in a gap* (its crossing overlaps a gap record's
-//! span, ± the detector's margins), or *missed* (so `vehicles_in = matched + in_gap + missed`
-//! by construction; what counts is `missed` against a run of the same traffic without kills).
+//! time is within 2 s, the `bwim eval` rule), *merged* (its front axle reaches the bridge
+//! while the axles of a record of its lane do: two vehicles read as one, its axles in that
+//! record), *in a gap* (its crossing overlaps a gap record's span, ± the detector's margins),
+//! or *missed* (so `vehicles_in = matched + merged + in_gap + missed` by construction; what
+//! counts is `missed` against a run of the same traffic without kills).
 //! Missed vehicles are the identification's misses (vehicles merged into a neighbour's event),
 //! which a clean run of the same traffic has too: compare with `--kill-every 0`.
 //! Memory growth per stage is that of its longest-lived process (a restarted stage starts
@@ -223,10 +225,17 @@ fn traffic(site: &bwim_site::Site, seed: u64, hours: f64) -> Result<Vec<VehicleS
 #[derive(Debug, Default, PartialEq, Eq)]
 struct Books {
     matched: usize,
+    /// Not matched, but its front axle reaches the bridge while the axles of a record of its
+    /// lane do (two vehicles read as one: its axles are in that record).
+    merged: usize,
     in_gap: usize,
     missed: usize,
     phantoms: usize,
 }
+
+/// A merged vehicle's front axle is taken to be inside a record's axles from this long (s)
+/// after the record's first axle to this long after its last.
+const MERGE_SLACK_S: f64 = 0.5;
 
 /// Matches the true vehicles to the vehicle records (lane and entry within 2 s, each record
 /// once) and to the gap spans (a crossing overlapping a gap ± `margin_s`).
@@ -255,6 +264,16 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
         if let Some(i) = best {
             used[i] = true;
             b.matched += 1;
+            continue;
+        }
+        let inside = |r: &&VehicleRecord| {
+            let n = (r.axle_count as usize).clamp(1, r.axle_times_s.len());
+            r.lane == t.lane
+                && t.entry_time_s > r.t0_s + MERGE_SLACK_S
+                && t.entry_time_s <= r.t0_s + r.axle_times_s[n - 1] + MERGE_SLACK_S
+        };
+        if vehicles.iter().any(inside) {
+            b.merged += 1;
             continue;
         }
         let exit = t.time_at_m(length_m + t.truck.model().length_m()).unwrap_or(t.entry_time_s);
@@ -426,6 +445,7 @@ fn summary(
         "events_not_weighed_found_at_end": report.not_weighed.len(),
         "events_done_without_vehicle": seen.events_done,
         "matched": b.matched,
+        "merged": b.merged,
         "in_gap": b.in_gap,
         "missed": b.missed,
         "phantom_records": b.phantoms,
@@ -461,6 +481,14 @@ mod tests {
         r
     }
 
+    /// A vehicle record whose axles pass `times` s after `t0`.
+    fn axles(t0: f64, lane: u32, times: &[f64]) -> VehicleRecord {
+        let mut r = record(t0, lane, 0, 0.0);
+        r.axle_count = times.len() as u32;
+        r.axle_times_s[..times.len()].copy_from_slice(times);
+        r
+    }
+
     #[test]
     fn every_true_vehicle_is_matched_in_a_gap_or_missed_once() {
         let truth = [spec(10.0, 1), spec(10.5, 2), spec(50.0, 1), spec(90.0, 1), spec(200.0, 2)];
@@ -476,6 +504,17 @@ mod tests {
             record(300.0, 0, vehicle_flags::EVENT_DONE, 0.0),
         ];
         let b = books(&truth, 30.0, &records, 3.0);
-        assert_eq!(b, Books { matched: 3, in_gap: 1, missed: 1, phantoms: 1 });
+        assert_eq!(b, Books { matched: 3, merged: 0, in_gap: 1, missed: 1, phantoms: 1 });
+    }
+
+    #[test]
+    fn a_follower_inside_its_leaders_record_is_merged_not_missed() {
+        // One 6-axle record for trucks entering at 10 s and 10.9 s (axles up to 1.3 s after
+        // the first); a truck at 13 s in the same lane and one at 10.9 s in the other lane
+        // are not in it.
+        let truth = [spec(10.0, 1), spec(10.9, 1), spec(13.0, 1), spec(10.9, 2)];
+        let records = [axles(10.0, 1, &[0.0, 0.3, 0.6, 0.9, 1.1, 1.3])];
+        let b = books(&truth, 30.0, &records, 3.0);
+        assert_eq!(b, Books { matched: 1, merged: 1, in_gap: 0, missed: 2, phantoms: 0 });
     }
 }
