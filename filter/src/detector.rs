@@ -668,13 +668,13 @@ impl EventDetector {
         self.prev_end = n + 1;
     }
 
-    /// Whether the trigger signal `trig` of an event stays above the on threshold and within
-    /// ± max(`stationary_band`·peak, off) of one value for `stationary` samples (module docs).
-    fn is_stationary(&self, trig: &[f64], o: &Open) -> bool {
+    /// Whether the trigger signal `trig` of an event (its peak `peak`) stays above the on
+    /// threshold and within ± max(`stationary_band`·peak, off) of one value for `stationary`
+    /// samples (module docs).
+    fn is_stationary(&self, trig: &[f64], peak: f64, o: &Open) -> bool {
         if self.stationary == 0 {
             return false;
         }
-        let peak = trig.iter().fold(0.0_f64, |m, v| if v.abs() > m { v.abs() } else { m });
         let band = (self.stationary_band * peak).max(o.off);
         let mut anchor: Option<(usize, f64)> = None;
         for (i, &v) in trig.iter().enumerate() {
@@ -751,7 +751,7 @@ impl EventDetector {
         }
         flags.clipped_start = o.clipped_start;
         flags.startup = o.startup;
-        flags.stationary = self.is_stationary(trig, o);
+        flags.stationary = self.is_stationary(trig, peak, o);
         flags.rebaselined = std::mem::take(&mut self.rebaselined);
         flags.missing = missing > 0;
         // Channel health of the raw window (missing values are NaN there and counted above).

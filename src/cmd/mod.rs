@@ -19,12 +19,17 @@ use bwim_site::Site;
 /// The site to work on: the file given (with its influence lines), or the built-in simulated
 /// site with the FE model's theoretical influence lines.
 pub fn context(site: Option<&Path>) -> Result<Context> {
-    let site = match site {
-        Some(p) => bwim_site::load(p).with_context(|| format!("reading site {}", p.display()))?,
-        None => builtin_site()?,
-    };
+    let site = load_site(site)?;
     let bridge = BridgeModel::from_site(&site).context("building the bridge model")?;
     Ok(Context { site, bridge })
+}
+
+/// The site of file `site` (with its influence lines), or the built-in one.
+pub fn load_site(site: Option<&Path>) -> Result<Site> {
+    match site {
+        Some(p) => bwim_site::load(p).with_context(|| format!("reading site {}", p.display())),
+        None => builtin_site(),
+    }
 }
 
 /// The built-in site with the theoretical influence lines of its FE model.

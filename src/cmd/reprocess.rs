@@ -91,12 +91,7 @@ pub fn run_args(args: &Args) -> run::Args {
 pub fn run(args: &Args) -> Result<()> {
     let mut a = run_args(args);
     if let (Some(id), Some(file)) = (args.event, &args.event_records) {
-        let site = match &args.site {
-            Some(p) => {
-                bwim_site::load(p).with_context(|| format!("reading site {}", p.display()))?
-            }
-            None => super::builtin_site()?,
-        };
+        let site = super::load_site(args.site.as_deref())?;
         let (from, to) = event_span(&site, id, file)?;
         eprintln!("bwim reprocess: event {id} of {}: samples {from}..{to}", file.display());
         a.range.from_sample = Some(from);

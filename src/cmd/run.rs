@@ -43,6 +43,9 @@ use crate::supervise::{self, ChildSpec, CpuTime, End, Outcome, Supervisor, clean
 /// The stages, in pipeline order.
 pub const STAGES: [&str; 4] = ["acquire", "filter", "identify", "weigh"];
 
+/// The stages after the source: restarted on a crash, given `--stage-arg`s.
+pub const CONSUMER_STAGES: [&str; 3] = ["filter", "identify", "weigh"];
+
 /// Options of `bwim run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
@@ -130,7 +133,7 @@ fn parse_stage_arg(s: &str) -> Result<(String, String), String> {
     let (stage, arg) = s
         .split_once('=')
         .ok_or_else(|| format!("{s:?}: expected STAGE=ARG, e.g. identify=--delay-ms=300"))?;
-    if !["filter", "identify", "weigh"].contains(&stage) {
+    if !CONSUMER_STAGES.contains(&stage) {
         return Err(format!("{stage:?}: the stage must be filter, identify or weigh"));
     }
     if arg.is_empty() {
@@ -681,8 +684,7 @@ fn report_not_weighed(plan: &Plan, spans: &[EventSpan], seen: &mut Seen) -> Resu
 fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook {
     let config = plan.bus.clone();
     let raw_log = plan.raw_log.clone();
-    let base: Vec<ChildSpec> =
-        ["filter", "identify", "weigh"].iter().map(|s| consumer_spec(plan, s)).collect();
+    let base: Vec<ChildSpec> = CONSUMER_STAGES.iter().map(|s| consumer_spec(plan, s)).collect();
     Box::new(move |crashed: &ChildSpec| {
         let (removed, failed) = cleanup::dead_nodes(&config);
         if failed > 0 {
@@ -853,6 +855,13 @@ pub fn gap_reason_name(code: u32) -> &'static str {
     }
 }
 
+/// The gap records of `seen` per reason, as `not identified 3, not weighed 1`.
+pub fn gap_reasons_text(seen: &Seen) -> String {
+    let parts: Vec<String> =
+        seen.gap_reasons.iter().map(|(&c, n)| format!("{} {n}", gap_reason_name(c))).collect();
+    parts.join(", ")
+}
+
 fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
     let s = &r.seen;
     if vehicles_table && !s.records.is_empty() {
@@ -911,15 +920,10 @@ fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
         println!("stages restarted after a crash: {}", parts.join(", "));
     }
     if s.gap_records > 0 {
-        let reasons: Vec<String> = s
-            .gap_reasons
-            .iter()
-            .map(|(&code, n)| format!("{} {n}", gap_reason_name(code)))
-            .collect();
         println!(
             "gaps: {} gap record(s) (spans or events not weighed: vehicles may be missing there): {}; {} found at the end",
             s.gap_records,
-            reasons.join(", "),
+            gap_reasons_text(s),
             r.not_weighed.len()
         );
     }

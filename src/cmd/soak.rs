@@ -20,7 +20,8 @@
 //! afresh), from its first sample after `--warm-up` to its last; `rss_growth_pct` is the
 //! largest. `VmRSS` counts the touched pages of iceoryx2's shared segments too (`RssShmem`,
 //! bounded by the QoS, and growing as a publisher's pool is first used); `anon_growth_pct` is
-//! the growth of private memory alone (`RssAnon`: the heap, where a leak would show). Shared-memory files of the run's prefix left after it are counted.
+//! the growth of private memory alone (`RssAnon`: the heap, where a leak would show).
+//! Shared-memory files of the run's prefix left after it are counted.
 //!
 //! The acquire simulator writes the raw log (in the run directory, removed at the end unless
 //! `--keep-raw-log`): a restarted filter reads from it what its killed predecessor had not
@@ -86,7 +87,7 @@ pub struct Args {
 }
 
 /// The consumer stages the soak kills.
-const TARGETS: [&str; 3] = ["filter", "identify", "weigh"];
+const TARGETS: [&str; 3] = super::run::CONSUMER_STAGES;
 
 /// Pids of the live processes running `bwim-<stage>` with `--prefix prefix`.
 fn stage_pids(stage: &str, prefix: &str) -> Vec<i32> {
@@ -396,22 +397,20 @@ fn summary(
             .filter(|m| m.first.is_some())
             .max_by_key(|m| m.last_seen.duration_since(m.started));
         let peak = procs.values().map(|m| m.peak_kb).max().unwrap_or(0);
-        let (start, end) = longest.map_or((None, None), |m| (m.first, Some(m.last)));
-        let pct = |s: u64, e: u64| (s > 0).then(|| (e as f64 - s as f64) / s as f64 * 100.0);
-        let growth = match (start, end) {
-            (Some(s), Some(e)) => pct(s.rss, e.rss),
-            _ => None,
+        let span = longest.and_then(|m| m.first.map(|first| (first, m.last)));
+        let (start, end) = (span.map(|(s, _)| s), span.map(|(_, e)| e));
+        let pct = |kb: fn(&MemoryNow) -> u64| {
+            span.and_then(|(s, e)| {
+                (kb(&s) > 0).then(|| (kb(&e) as f64 - kb(&s) as f64) / kb(&s) as f64 * 100.0)
+            })
         };
-        let anon_growth = match (start, end) {
-            (Some(s), Some(e)) => pct(s.anon, e.anon),
-            _ => None,
+        let (growth, anon_growth) = (pct(|m| m.rss), pct(|m| m.anon));
+        let larger = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
         };
-        if let Some(g) = growth {
-            growth_max = Some(growth_max.map_or(g, |m: f64| m.max(g)));
-        }
-        if let Some(g) = anon_growth {
-            anon_max = Some(anon_max.map_or(g, |m: f64| m.max(g)));
-        }
+        growth_max = larger(growth_max, growth);
+        anon_max = larger(anon_max, anon_growth);
         memory.insert(
             stage.clone(),
             json!({

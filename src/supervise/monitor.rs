@@ -247,12 +247,7 @@ const RAW_SILENT_STATUS: Duration = Duration::from_secs(10);
 fn status_line(s: &Seen, watch: Watch, books: &SharedProgress) -> String {
     let mut line = format!("{} vehicle(s), {} gap record(s)", s.vehicles, s.gap_records);
     if !s.gap_reasons.is_empty() {
-        let reasons: Vec<String> = s
-            .gap_reasons
-            .iter()
-            .map(|(&c, n)| format!("{} {n}", crate::cmd::run::gap_reason_name(c)))
-            .collect();
-        line.push_str(&format!(" ({})", reasons.join(", ")));
+        line.push_str(&format!(" ({})", crate::cmd::run::gap_reasons_text(s)));
     }
     if watch.raw && s.raw_rate_hz > 0.0 {
         line.push_str(&format!(", {:.0} s of signal", s.raw_frames as f64 / s.raw_rate_hz));

@@ -6,8 +6,7 @@
 //! being returned, so a process's resident memory stays near the peak of its worst backlog
 //! (the 24 h soak: weigh 44 → 139 MB). [`HeapTrim::after_input`], called after each input,
 //! runs glibc's `malloc_trim(0)` at most once per interval, returning free pages to the
-//! system (a walk of the heap: about a millisecond for 100 MB). Elsewhere than glibc it does
-//! nothing.
+//! system (a walk of the heap's free lists). Elsewhere than glibc it does nothing.
 
 use std::cell::Cell;
 use std::time::{Duration, Instant};

@@ -59,7 +59,11 @@ pub fn emit(level: Level, args: std::fmt::Arguments<'_>) {
             Level::Info => "info",
             Level::Debug => "debug",
         };
-        eprintln!("{name}: {tag}: {args}");
+        // One write per line: stderr is unbuffered, and `eprintln!` writes each piece of
+        // the format on its own, so the stages' lines (one shared stderr under `bwim run`)
+        // interleaved mid-line. A single write of a line shorter than PIPE_BUF is atomic.
+        let line = format!("{name}: {tag}: {args}\n");
+        let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), line.as_bytes());
     }
 }
 

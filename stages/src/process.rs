@@ -125,6 +125,26 @@ pub fn class_code(table: &ClassTable, spacings: &[f64], weights: &[f64], gvw: f6
     table.classify(&v).code()
 }
 
+/// The record flag of each event flag that makes a record doubtful ([`event_flags`]).
+const EVENT_FLAG_TEXT: [(u32, &str); 8] = [
+    (event_flags::TRUNCATED_END, "event_truncated: the signal did not settle within max_event_s"),
+    (event_flags::SAMPLE_GAP, "stream_gap: samples were missing in the event"),
+    (event_flags::MISSING_VALUES, "missing_values: non-finite samples were filled"),
+    (event_flags::SATURATED, "saturated: a channel clipped at its range in the event"),
+    (event_flags::DEAD_CHANNEL, "dead_channel: a channel was flat while others moved"),
+    (event_flags::SPIKES, "spikes: a channel had isolated outliers in the event"),
+    (
+        event_flags::STATIONARY,
+        "stationary: a load stood still on the bridge (a vehicle stopped); speed, axles and \
+         weights assume moving loads",
+    ),
+    (
+        event_flags::REBASELINED,
+        "rebaselined: the baseline was re-acquired after a truncated event; strain is measured \
+         from the level that event ended on",
+    ),
+];
+
 /// The weigh stage's work.
 pub struct WeighStep {
     weigher: Weigher,
@@ -180,40 +200,11 @@ impl WeighStep {
             Ok(self.weigher.weigh(&w, &input, None)?)
         })()
         .map_err(|e| e.to_string())?;
-        let mut flags_event = Vec::new();
-        if h.flags & event_flags::TRUNCATED_END != 0 {
-            flags_event
-                .push("event_truncated: the signal did not settle within max_event_s".to_string());
-        }
-        if h.flags & event_flags::SAMPLE_GAP != 0 {
-            flags_event.push("stream_gap: samples were missing in the event".to_string());
-        }
-        if h.flags & event_flags::MISSING_VALUES != 0 {
-            flags_event.push("missing_values: non-finite samples were filled".to_string());
-        }
-        if h.flags & event_flags::SATURATED != 0 {
-            flags_event.push("saturated: a channel clipped at its range in the event".to_string());
-        }
-        if h.flags & event_flags::DEAD_CHANNEL != 0 {
-            flags_event.push("dead_channel: a channel was flat while others moved".to_string());
-        }
-        if h.flags & event_flags::SPIKES != 0 {
-            flags_event.push("spikes: a channel had isolated outliers in the event".to_string());
-        }
-        if h.flags & event_flags::STATIONARY != 0 {
-            flags_event.push(
-                "stationary: a load stood still on the bridge (a vehicle stopped); speed, axles \
-                 and weights assume moving loads"
-                    .to_string(),
-            );
-        }
-        if h.flags & event_flags::REBASELINED != 0 {
-            flags_event.push(
-                "rebaselined: the baseline was re-acquired after a truncated event; strain is \
-                 measured from the level that event ended on"
-                    .to_string(),
-            );
-        }
+        let flags_event: Vec<String> = EVENT_FLAG_TEXT
+            .iter()
+            .filter(|(bit, _)| h.flags & bit != 0)
+            .map(|(_, text)| text.to_string())
+            .collect();
         Ok(vehicles
             .iter()
             .zip(weights)
