@@ -373,43 +373,67 @@ impl Problem<'_> {
         }
         let mut columns: Vec<Vec<f64>> = Vec::with_capacity(m);
         let mut axle_cols = Vec::new();
+        // Columns of fixed vehicles (interferers): the ones that may be given up below.
+        let mut of_fixed: Vec<bool> = Vec::with_capacity(m);
         for veh in vehicles {
             let mut per = Vec::new();
             for &tau in &veh.taus {
                 per.push((columns.len(), tau));
-                columns.extend(self.axle_columns(veh.v, tau, false).cols);
+                let cols = self.axle_columns(veh.v, tau, false).cols;
+                of_fixed.extend(std::iter::repeat_n(!veh.free, cols.len()));
+                columns.extend(cols);
             }
             axle_cols.push(per);
         }
         let mut columns: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
         columns.extend(fixed.baseline.iter().map(Vec::as_slice));
+        of_fixed.resize(m, false);
         let y = &fixed.y;
         // Columns that vanish on this crop (an interferer outside it) carry no information:
         // they are left out and their amplitudes are zero.
         let norms: Vec<f64> =
             columns.iter().map(|c| c.iter().map(|x| x * x).sum::<f64>().sqrt()).collect();
         let nmax = norms.iter().fold(0.0, |a: f64, b| a.max(*b));
-        let keep: Vec<usize> = (0..m).filter(|&c| norms[c] > 1e-12 * nmax).collect();
-        let mk = keep.len();
-        if mk == 0 || mk >= n {
+        let mut keep: Vec<usize> = (0..m).filter(|&c| norms[c] > 1e-12 * nmax).collect();
+        if keep.is_empty() || keep.len() >= n {
             return None;
         }
+        let unit = |keep: &[usize]| {
+            let mut phis = DMatrix::<f64>::zeros(n, keep.len());
+            for (c, &kc) in keep.iter().enumerate() {
+                let sc = 1.0 / norms[kc];
+                phis.column_mut(c).iter_mut().zip(columns[kc]).for_each(|(d, x)| *d = x * sc);
+            }
+            phis
+        };
         // Normal equations with column scaling: Φ̃ = Φ·S (unit columns), G = Φ̃ᵀΦ̃ = L·Lᵀ.
         // Cheaper than a Householder QR of the tall Φ by a factor of ~4 and no explicit Q; the
-        // columns are smooth, local responses, and a pivot below 1e-7 of the largest (a
+        // columns are smooth, local responses, and a pivot below MIN_PIVOT of the largest (a
         // condition number of Φ̃ above ~1e7) is refused as singular, as the QR refused 1e-9.
-        let scale: Vec<f64> = keep.iter().map(|&c| 1.0 / norms[c]).collect();
-        let mut phis = DMatrix::<f64>::zeros(n, mk);
-        for (c, (&kc, sc)) in keep.iter().zip(&scale).enumerate() {
-            phis.column_mut(c).iter_mut().zip(columns[kc]).for_each(|(d, x)| *d = x * sc);
+        let factor = |phis: &DMatrix<f64>| {
+            let chol = (phis.transpose() * phis).cholesky()?;
+            let l = chol.l();
+            let k = phis.ncols();
+            let dmax = (0..k).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
+            let ok = dmax.is_finite()
+                && dmax > 0.0
+                && (0..k).all(|i| l[(i, i)].abs() >= MIN_PIVOT * dmax);
+            ok.then_some(chol)
+        };
+        let mut phis = unit(&keep);
+        let mut chol = factor(&phis);
+        if chol.is_none() && keep.iter().any(|&c| of_fixed[c]) {
+            // An interferer that barely reaches into the crop has its per-VSSB columns on the
+            // same few edge rows: nearly collinear, and the fit of the vehicle being fitted
+            // would be refused for it. Its dependent columns are given up instead.
+            keep = independent_columns(&phis, &keep, &of_fixed)?;
+            phis = unit(&keep);
+            chol = factor(&phis);
         }
-        let gram = phis.transpose() * &phis;
-        let chol = gram.cholesky()?;
+        let chol = chol?;
         let l = chol.l();
-        let dmax = (0..mk).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
-        if !(dmax.is_finite() && dmax > 0.0) || (0..mk).any(|i| l[(i, i)].abs() < 1e-7 * dmax) {
-            return None;
-        }
+        let mk = keep.len();
+        let scale: Vec<f64> = keep.iter().map(|&c| 1.0 / norms[c]).collect();
         let alpha_s = chol.solve(&phis.tr_mul(y));
         // R = Lᵀ (Φ̃ = Q·R): R⁻¹ for the standard errors, rows scaled back to Φ's amplitudes.
         let rinv_s = l.transpose().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
@@ -622,5 +646,71 @@ fn filter_blocks(lp: &Lowpass, c: &mut [f64], t_len: usize) {
         if let Ok(f) = lp.apply(block) {
             block.copy_from_slice(&f);
         }
+    }
+}
+
+/// Smallest pivot of the unit-column factor, relative to the largest, that is not singular.
+const MIN_PIVOT: f64 = 1e-7;
+
+/// Greedy Gram–Schmidt over the unit columns `phis` (model columns `keep`): the columns that
+/// are not a fixed vehicle's are taken first, in order, then the fixed vehicles' ones; a
+/// column whose part orthogonal to those taken is below [`MIN_PIVOT`] is dependent. `None`
+/// when a column of a fitted vehicle or of the baseline is dependent (the model itself is
+/// singular); otherwise the model columns to use, the dependent fixed ones left out.
+fn independent_columns(
+    phis: &DMatrix<f64>,
+    keep: &[usize],
+    of_fixed: &[bool],
+) -> Option<Vec<usize>> {
+    let order = (0..keep.len())
+        .filter(|&c| !of_fixed[keep[c]])
+        .chain((0..keep.len()).filter(|&c| of_fixed[keep[c]]));
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    let mut taken = Vec::new();
+    for c in order {
+        let mut q: DVector<f64> = phis.column(c).into_owned();
+        // Twice: classical Gram–Schmidt re-orthogonalised is as accurate as the modified one.
+        for _ in 0..2 {
+            for b in &basis {
+                let d = b.dot(&q);
+                q.axpy(-d, b, 1.0);
+            }
+        }
+        let r = q.norm();
+        if r < MIN_PIVOT {
+            if !of_fixed[keep[c]] {
+                return None;
+            }
+            continue;
+        }
+        basis.push(q / r);
+        taken.push(keep[c]);
+    }
+    taken.sort_unstable();
+    Some(taken)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dependent_fixed_columns_are_given_up_and_dependent_fitted_ones_refuse() {
+        // Columns 0, 1 fitted; 2 a fixed copy of 0 (dependent), 3 a fixed independent one.
+        let phis = DMatrix::from_column_slice(
+            4,
+            4,
+            &[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        );
+        let keep = [0, 1, 2, 3];
+        let of_fixed = [false, false, true, true];
+        assert_eq!(independent_columns(&phis, &keep, &of_fixed), Some(vec![0, 1, 3]));
+        // The same dependence between two fitted columns is a singular model.
+        assert_eq!(independent_columns(&phis, &keep, &[false, false, false, true]), None);
+        // A fixed column taken before a fitted one it duplicates is still the one dropped.
+        assert_eq!(
+            independent_columns(&phis, &keep, &[true, false, false, false]),
+            Some(vec![1, 2, 3])
+        );
     }
 }
