@@ -201,3 +201,73 @@ fn two_trucks_closer_than_the_bridge_keep_every_axle_and_are_flagged() {
         assert!(has(&records[0], "unclassified"), "{:?}", records[0].flags);
     }
 }
+
+/// A 5-axle truck and an HS20 following it in lane 2 as closely as traffic does (the HS20
+/// enters 1.3–2.1 s after the leader, as the leader's last axle leaves): the follower's fit
+/// window then holds only the tail of the leader's responses, which once made the fit refuse
+/// the follower, lost without a record. Both are read, the follower with its own axles, speed
+/// and weight; the sweep of headways puts the tail on the window's edge for some of them.
+#[test]
+fn a_truck_entering_as_its_leader_leaves_is_read() {
+    let lane2 = site().lanes[1].centre_y_m;
+    let mut misread = Vec::new();
+    for k in 0..=20 {
+        let headway = 1.3 + 0.04 * k as f64;
+        let mut scenario =
+            Scenario::single(TruckKind::FiveAxle, 22.0, 2, lane2).shifted_to(ENTRY_S);
+        let mut follower = scenario.vehicles[0].clone();
+        follower.id = 2;
+        follower.truck = TruckKind::ThreeAxle;
+        follower.speed_mps = 19.6;
+        follower.entry_time_s += headway;
+        scenario.vehicles.push(follower);
+        let records = run(&scenario, |_, _, _| {});
+        let hs20 = records
+            .iter()
+            .find(|r| r.lane == 2 && (r.entry_time_s - (ENTRY_S + headway)).abs() < 0.5);
+        let ok = hs20.is_some_and(|r| {
+            r.axle_count == 3
+                && (r.speed_mps - 19.6).abs() < 0.05 * 19.6
+                && (r.gvw_kn - 320.2).abs() < 0.1 * 320.2
+        });
+        if !ok {
+            misread.push((headway, records));
+        }
+    }
+    assert!(misread.is_empty(), "{} headways misread: {misread:#?}", misread.len());
+}
+
+/// A lone 2-axle truck in lane 1 on a good road with 0.5 µε of noise (the soak's traffic): the
+/// lane-2 chain's fit of its axles at a wrong speed once gave 0–10 kN single-axle "vehicles"
+/// in lane 2 (most of the soak's phantom records). Over six seeds: one record each, in lane 1,
+/// with both axles. The control run with `identify.min_vehicle_axles = 1` (the echo rule off)
+/// shows the echoes are there to be dropped.
+#[test]
+fn a_single_truck_gives_no_echo_in_the_other_lane() {
+    let mut site = site();
+    let y = site.lanes[0].centre_y_m + 0.35;
+    let scenario = Scenario::single(TruckKind::TwoAxle, 23.4, 1, y).shifted_to(ENTRY_S);
+    let bridge = BridgeModel::from_site(&site).expect("bridge model");
+    let runs: Vec<SimRun> = (1..=6)
+        .map(|seed| {
+            let settings = SimSettings {
+                seed,
+                noise: bwim_sim::measure::NoiseLevel::AbsoluteMicrostrain(0.5),
+                ..SimSettings::default()
+            };
+            bwim_sim::simulate_scenario(&bridge, &site, &scenario, &settings).expect("simulation")
+        })
+        .collect();
+    for (seed, sim) in (1..).zip(&runs) {
+        let records = records_per_event(&site, &sim.samples).concat();
+        assert_eq!(records.len(), 1, "seed {seed}: {records:#?}");
+        assert_eq!((records[0].lane, records[0].axle_count), (1, 2), "seed {seed}: {records:#?}");
+    }
+    site.identify.min_vehicle_axles = 1;
+    let echoes: usize = runs
+        .iter()
+        .map(|sim| records_per_event(&site, &sim.samples).concat())
+        .map(|r| r.iter().filter(|r| r.lane == 2 && r.axle_count == 1).count())
+        .sum();
+    assert!(echoes > 0, "no echo without the rule: the test no longer tests it");
+}

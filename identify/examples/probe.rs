@@ -1,14 +1,32 @@
-//! Debug: identify one simulated case directory (site.toml + recording.csv).
+//! Debug: identify one simulated case directory (site.toml + recording.csv, as `bwim simulate`
+//! writes them) as one window. `probe DIR detect` also prints each chain's detection seeds.
 #![allow(clippy::unwrap_used)]
+use bwim_identify::chain::Chain;
+use bwim_identify::detect::detect;
 use bwim_identify::{Identifier, Window};
 fn main() {
     let dir = std::env::args().nth(1).unwrap();
+    let seeds = std::env::args().nth(2).as_deref() == Some("detect");
     let site = bwim_site::load(std::path::Path::new(&format!("{dir}/site.toml"))).unwrap();
     let text = std::fs::read_to_string(format!("{dir}/recording.csv")).unwrap();
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); site.channels.len()];
     for line in text.lines().skip(1) {
         for (c, v) in line.split(',').skip(1).enumerate() {
             data[c].push(v.parse().unwrap());
+        }
+    }
+    if seeds {
+        for li in 0..site.lanes.len() {
+            let chain = Chain::new(&site, li).unwrap();
+            let iso = chain.isolated(&data);
+            let d = detect(&chain, &iso, site.sample_rate_hz, &site.identify, 0.0).unwrap();
+            println!("chain {li}: σ {:.4} µε, xcorr speed {:?}", d.sigma, d.xcorr_speed);
+            for s in &d.seeds {
+                println!(
+                    "  seed v {:.2} τ {:?} prominence/σ {:?}",
+                    s.v, s.taus, s.prominence_sigma
+                );
+            }
         }
     }
     let id = Identifier::new(&site).unwrap();

@@ -86,6 +86,9 @@ struct LaneVehicle {
     chain: usize,
     axles: Vec<usize>,
     cross_ratio: f64,
+    /// Speed to start the final fit from, when not the median of the axles' (a lone axle that
+    /// joined the vehicle keeps out of it).
+    speed: Option<f64>,
 }
 
 impl Identifier {
@@ -193,16 +196,20 @@ impl Identifier {
         }
         // Step 3: lane decision.
         let amps = self.chain_amplitudes(&runs, &uaxles);
-        let lane_vehicles = self.decide_lanes(&uaxles, &amps);
+        let lane_vehicles = self.lone_axles(self.decide_lanes(&uaxles, &amps), &uaxles, &amps);
         // Step 4: final fits.
         let mut out = Vec::new();
         if s.speed_method == SpeedMethod::ModelFit {
             let mut params: Vec<(f64, Vec<f64>)> = lane_vehicles
                 .iter()
                 .map(|lv| {
-                    let v = median(lv.axles.iter().map(|&a| uaxles[a].v).collect());
+                    let v = lv
+                        .speed
+                        .unwrap_or_else(|| median(lv.axles.iter().map(|&a| uaxles[a].v).collect()));
                     let s_ref = self.chains[lv.chain].chain.s_ref();
-                    (v, lv.axles.iter().map(|&a| uaxles[a].t_entry + s_ref / v).collect())
+                    // Each axle's own passage at s_ref (what was measured), not its entry time
+                    // moved at another axle's speed.
+                    (v, lv.axles.iter().map(|&a| uaxles[a].t_entry + s_ref / uaxles[a].v).collect())
                 })
                 .collect();
             type Kept = (FitResult, Vec<Vec<usize>>, Vec<VehicleModel>);
@@ -251,6 +258,7 @@ impl Identifier {
                 }
             }
         }
+        let mut out = self.drop_echoes(out);
         out.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.t0_s.total_cmp(&b.t0_s)));
         Ok(out)
     }
@@ -334,13 +342,7 @@ impl Identifier {
                     clear_lanes.push(c);
                 }
             }
-            let ratio_of = |c: usize, axles: &[usize]| {
-                let own: f64 = axles.iter().map(|&a| amps[c][a]).sum();
-                (0..nc)
-                    .filter(|&o| o != c)
-                    .map(|o| axles.iter().map(|&a| amps[o][a]).sum::<f64>() / own.max(1e-300))
-                    .fold(0.0, f64::max)
-            };
+            let ratio_of = |c: usize, axles: &[usize]| cross_ratio(amps, c, axles);
             if clear_lanes.is_empty() {
                 let c = (0..nc)
                     .max_by(|&x, &y| {
@@ -350,7 +352,7 @@ impl Identifier {
                     })
                     .unwrap_or(0);
                 let cross_ratio = ratio_of(c, &cl);
-                out.push(LaneVehicle { chain: c, axles: cl.clone(), cross_ratio });
+                out.push(LaneVehicle { chain: c, axles: cl.clone(), cross_ratio, speed: None });
                 continue;
             }
             // Unmix: chain c reads lane l's axle at M[c][l] of lane l's own chain, estimated from
@@ -399,10 +401,101 @@ impl Identifier {
                     continue;
                 }
                 let cross_ratio = ratio_of(c, &axles);
-                out.push(LaneVehicle { chain: c, axles, cross_ratio });
+                out.push(LaneVehicle { chain: c, axles, cross_ratio, speed: None });
             }
         }
         out
+    }
+
+    /// Lane vehicles of fewer than `min_vehicle_axles` axles ("lone" ones) each join the
+    /// nearest vehicle of their chain within `max_axle_spacing_m` (a vehicle whose axles were
+    /// read apart, at different speeds: on a rough road bounce scatters the seeds' speeds past
+    /// the clustering's 25 %); a host that had enough axles starts its final fit from its own
+    /// speed, not one moved by the joined axle's. (Echoes of another lane's vehicle are
+    /// dropped after the final fit, [`Identifier::drop_echoes`]: a lone vehicle here may still
+    /// gain its missing axles there.)
+    fn lone_axles(
+        &self,
+        lvs: Vec<LaneVehicle>,
+        ua: &[UAxle],
+        amps: &[Vec<f64>],
+    ) -> Vec<LaneVehicle> {
+        let s = &self.settings;
+        let few = |lv: &LaneVehicle| lv.axles.len() < s.min_vehicle_axles;
+        let mut lvs = lvs;
+        // Distance (m) between two axle sets at the slower of the speeds.
+        let gap = |a: &[usize], b: &[usize]| {
+            a.iter()
+                .flat_map(|&i| b.iter().map(move |&j| (i, j)))
+                .map(|(i, j)| (ua[i].t_entry - ua[j].t_entry).abs() * ua[i].v.min(ua[j].v))
+                .fold(f64::MAX, f64::min)
+        };
+        loop {
+            let pair =
+                (0..lvs.len()).flat_map(|k| (0..lvs.len()).map(move |o| (k, o))).find(|&(k, o)| {
+                    k != o
+                        && few(&lvs[o])
+                        && lvs[k].chain == lvs[o].chain
+                        && gap(&lvs[k].axles, &lvs[o].axles) <= s.max_axle_spacing_m
+                });
+            let Some((k, o)) = pair else { break };
+            let lone = lvs.remove(o);
+            let host = &mut lvs[if k > o { k - 1 } else { k }];
+            if !few(host) && host.speed.is_none() {
+                host.speed = Some(median(host.axles.iter().map(|&a| ua[a].v).collect()));
+            }
+            for a in lone.axles {
+                if !host.axles.contains(&a) {
+                    host.axles.push(a);
+                }
+            }
+            host.axles.sort_by(|&x, &y| ua[x].t_entry.total_cmp(&ua[y].t_entry));
+            host.cross_ratio = cross_ratio(amps, host.chain, &host.axles);
+        }
+        lvs
+    }
+
+    /// Drops the records of fewer than `min_vehicle_axles` positions that are another lane's
+    /// vehicle's echo: every position passes the chain's reference within half the shortest
+    /// VSSB base of a position of a record of another lane that has enough positions, and its
+    /// amplitude is below `cross_lane_ratio` of that position's (on that record's own chain).
+    /// They were seen in the soak as 0–10 kN single-axle records: the other lane's axle,
+    /// fitted on this chain at a wrong speed.
+    fn drop_echoes(&self, out: Vec<VehicleAxles>) -> Vec<VehicleAxles> {
+        let s = &self.settings;
+        let few = |r: &VehicleAxles| r.axle_count < s.min_vehicle_axles;
+        if !out.iter().any(few) {
+            return out;
+        }
+        let near = 0.5 * self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min);
+        let s_ref = |lane: u32| {
+            self.chains.iter().find(|c| c.chain.lane == lane).map_or(0.0, |c| c.chain.s_ref())
+        };
+        // Passage of position p at the record's chain reference: the mean of its VSSB passages
+        // moved to s_ref (the VSSB centres are symmetric about it on a regular chain).
+        let tau = |r: &VehicleAxles, p: usize| {
+            let t: Vec<f64> =
+                r.passage_times_s[p].iter().copied().filter(|t| t.is_finite()).collect();
+            if t.is_empty() {
+                r.t0_s + (r.offsets_m[p] + s_ref(r.lane)) / r.speed_mps
+            } else {
+                t.iter().sum::<f64>() / t.len() as f64
+            }
+        };
+        let echo = |r: &VehicleAxles| {
+            few(r)
+                && (0..r.amplitudes.len()).all(|p| {
+                    out.iter().filter(|o| o.lane != r.lane && !few(o)).any(|o| {
+                        (0..o.amplitudes.len()).any(|q| {
+                            let t_o = tau(o, q) + (s_ref(r.lane) - s_ref(o.lane)) / o.speed_mps;
+                            (tau(r, p) - t_o).abs() * o.speed_mps <= near
+                                && r.amplitudes[p] < s.cross_lane_ratio * o.amplitudes[q]
+                        })
+                    })
+                })
+        };
+        let keep: Vec<bool> = out.iter().map(|r| !echo(r)).collect();
+        out.into_iter().zip(keep).filter(|(_, k)| *k).map(|(r, _)| r).collect()
     }
 
     /// Other vehicles' axles, as fixed single-axle vehicles at chain `chain`'s reference.
@@ -1066,6 +1159,15 @@ fn group_members(veh: &VehicleModel, res: f64) -> Vec<Vec<usize>> {
         }
     }
     out
+}
+
+/// The largest ratio of another chain's summed amplitudes of `axles` to chain `c`'s.
+fn cross_ratio(amps: &[Vec<f64>], c: usize, axles: &[usize]) -> f64 {
+    let own: f64 = axles.iter().map(|&a| amps[c][a]).sum();
+    (0..amps.len())
+        .filter(|&o| o != c)
+        .map(|o| axles.iter().map(|&a| amps[o][a]).sum::<f64>() / own.max(1e-300))
+        .fold(0.0, f64::max)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -123,6 +123,14 @@ pub struct IdentifySettings {
     /// the clear axles, an axle belongs to every lane whose unmixed load is at least this
     /// fraction of its largest.
     pub shared_axle_min_ratio: f64,
+    /// Lane decision: a lane's vehicle of fewer axles than this (no road vehicle has one) is
+    /// dropped when its axles pass with axles of another lane's vehicle and read on its chain
+    /// below `cross_lane_ratio` of theirs on that vehicle's chain (that vehicle's echo on this
+    /// lane's chain); else it joins the nearest vehicle of its lane within
+    /// `max_axle_spacing_m` (a vehicle whose axles were read apart); else it is kept (flagged
+    /// unclassified).
+    /// 1 = keep every one as it is.
+    pub min_vehicle_axles: usize,
     /// Stations x (m) where a transverse member (diaphragm, cross-beam) joins the girders. It
     /// passes a concentrated force between girders there, whatever the axle's position: a kink
     /// of the girder's moment at that x, which an isolated strain reads as the response to a
@@ -179,6 +187,7 @@ impl Default for IdentifySettings {
             group_max_spacing_m: None,
             cross_lane_ratio: 0.7,
             shared_axle_min_ratio: 0.25,
+            min_vehicle_axles: 2,
             transfer_force_x_m: None,
             detect_skip_transfer_vssbs: true,
             use_channel_influence_lines: true,
@@ -217,6 +226,15 @@ impl IdentifySettings {
         }
         if self.max_axles == 0 || self.max_axles > 64 {
             return Err(SiteError::invalid("identify.max_axles", "must be 1..=64"));
+        }
+        if self.min_vehicle_axles == 0 || self.min_vehicle_axles > self.max_axles {
+            return Err(SiteError::invalid(
+                "identify.min_vehicle_axles",
+                format!(
+                    "must be 1..=max_axles ({}), got {}",
+                    self.max_axles, self.min_vehicle_axles
+                ),
+            ));
         }
         let positive = [
             ("detect_cycles", self.detect_cycles),
