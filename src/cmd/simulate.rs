@@ -94,7 +94,8 @@ pub struct Args {
     #[arg(long, default_value_t = 6.0)]
     pub entry: f64,
     /// A scenario file instead of a single truck: a JSON list of vehicles
-    /// (`id, truck, lane, lateral_y_m, speed_mps, accel_mps2, entry_time_s`).
+    /// (`id, truck, lane, lateral_y_m, speed_mps, accel_mps2, entry_time_s`; `truck` is
+    /// 2-axle, 3-axle or 5-axle, or TwoAxle, ThreeAxle, FiveAxle as `bwim soak --truth` writes).
     #[arg(long, conflicts_with = "traffic")]
     pub scenario: Option<PathBuf>,
     /// A random traffic stream of N vehicles instead of a single truck.

@@ -71,6 +71,10 @@ pub struct Args {
     /// Write the figures here (JSON).
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Write the true vehicles here (JSON lines, `bwim_sim::traffic::VehicleSpec`), to compare
+    /// with the records.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
     /// iceoryx2 prefix (default: unique).
     #[arg(long)]
     pub prefix: Option<String>,
@@ -223,7 +227,7 @@ fn traffic(site: &bwim_site::Site, seed: u64, hours: f64) -> Result<Vec<VehicleS
 }
 
 /// How the true vehicles came out.
-#[derive(Debug, Default, PartialEq, Eq)]
+#[derive(Debug, Default)]
 struct Books {
     matched: usize,
     /// Not matched, but its front axle reaches the bridge while the axles of a record of its
@@ -232,6 +236,10 @@ struct Books {
     in_gap: usize,
     missed: usize,
     phantoms: usize,
+    /// Indices (into the truth) of the missed vehicles.
+    missed_ids: Vec<usize>,
+    /// The phantom records (lane, time, axles, speed, GVW, flags), for the JSON.
+    phantom_list: Vec<Value>,
 }
 
 /// A merged vehicle's front axle is taken to be inside a record's axles from this long (s)
@@ -253,7 +261,7 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
         .collect();
     let mut used = vec![false; vehicles.len()];
     let mut b = Books::default();
-    for t in truth {
+    for (k, t) in truth.iter().enumerate() {
         let lo = vehicles.partition_point(|r| r.t0_s < t.entry_time_s - 2.0);
         let best = (lo..vehicles.len())
             .take_while(|&i| vehicles[i].t0_s <= t.entry_time_s + 2.0)
@@ -282,9 +290,18 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
             b.in_gap += 1;
         } else {
             b.missed += 1;
+            b.missed_ids.push(k);
         }
     }
-    b.phantoms = used.iter().filter(|u| !**u).count();
+    b.phantom_list = (0..vehicles.len())
+        .filter(|&i| !used[i])
+        .map(|i| {
+            let r = vehicles[i];
+            json!({"lane": r.lane, "t0_s": r.t0_s, "axles": r.axle_count,
+                   "speed_mps": r.speed_m_s, "gvw_kn": r.gvw_kn, "flags": r.flags})
+        })
+        .collect();
+    b.phantoms = b.phantom_list.len();
     b
 }
 
@@ -311,6 +328,14 @@ pub fn run(args: &Args) -> Result<()> {
     let truth = traffic(&site, args.seed, args.hours)?;
     if truth.is_empty() {
         bail!("{} h of traffic hold no vehicle", args.hours);
+    }
+    if let Some(path) = &args.truth {
+        let mut text = String::new();
+        for v in &truth {
+            text += &serde_json::to_string(v).context("serialising a true vehicle")?;
+            text.push('\n');
+        }
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     let length_m = bwim_sim::BridgeModel::from_site(&site).context("bridge model")?.length_m();
     let source = Source::Sim { vehicles: Some(truth.len() as u64), seed: args.seed, lead_in: None };
@@ -448,6 +473,12 @@ fn summary(
         "in_gap": b.in_gap,
         "missed": b.missed,
         "phantom_records": b.phantoms,
+        "missed_vehicles": b.missed_ids.iter().map(|&k| {
+            let t = &truth[k];
+            json!({"id": t.id, "truck": t.truck.name(), "lane": t.lane, "lateral_y_m": t.lateral_y_m,
+                   "speed_mps": t.speed_mps, "accel_mps2": t.accel_mps2, "entry_time_s": t.entry_time_s})
+        }).collect::<Vec<_>>(),
+        "phantom_list": b.phantom_list,
         "kills": chaos.kills,
         "restarts": report.restarts.iter().cloned().collect::<BTreeMap<String, u32>>(),
         "memory": memory,
@@ -488,6 +519,11 @@ mod tests {
         r
     }
 
+    /// matched, merged, in gap, missed, phantoms.
+    fn counts(b: &Books) -> (usize, usize, usize, usize, usize) {
+        (b.matched, b.merged, b.in_gap, b.missed, b.phantoms)
+    }
+
     #[test]
     fn every_true_vehicle_is_matched_in_a_gap_or_missed_once() {
         let truth = [spec(10.0, 1), spec(10.5, 2), spec(50.0, 1), spec(90.0, 1), spec(200.0, 2)];
@@ -503,7 +539,9 @@ mod tests {
             record(300.0, 0, vehicle_flags::EVENT_DONE, 0.0),
         ];
         let b = books(&truth, 30.0, &records, 3.0);
-        assert_eq!(b, Books { matched: 3, merged: 0, in_gap: 1, missed: 1, phantoms: 1 });
+        assert_eq!(counts(&b), (3, 0, 1, 1, 1));
+        assert_eq!(b.missed_ids, [3]);
+        assert_eq!(b.phantom_list[0]["t0_s"], 199.5);
     }
 
     #[test]
@@ -514,6 +552,7 @@ mod tests {
         let truth = [spec(10.0, 1), spec(10.9, 1), spec(13.0, 1), spec(10.9, 2)];
         let records = [axles(10.0, 1, &[0.0, 0.3, 0.6, 0.9, 1.1, 1.3])];
         let b = books(&truth, 30.0, &records, 3.0);
-        assert_eq!(b, Books { matched: 1, merged: 1, in_gap: 0, missed: 2, phantoms: 0 });
+        assert_eq!(counts(&b), (1, 1, 0, 2, 0));
+        assert_eq!(b.missed_ids, [2, 3]);
     }
 }

@@ -9,10 +9,13 @@ use std::str::FromStr;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum TruckKind {
     /// Rigid 2-axle truck, GVW 73.5 kN, axle spacing 7.90 m.
+    #[serde(alias = "2-axle")]
     TwoAxle,
     /// HS20-44 tractor–semitrailer, 35.6 + 142.3 + 142.3 kN, spacings 4.27 / 4.27 m.
+    #[serde(alias = "3-axle")]
     ThreeAxle,
     /// 5-axle tractor–semitrailer with a rear tridem, GVW 392.4 kN, spacings 3.0/5.065/1.1/1.1 m.
+    #[serde(alias = "5-axle")]
     FiveAxle,
 }
 
@@ -128,5 +131,23 @@ impl FromStr for TruckKind {
             "5" | "5axle" | "five" | "fiveaxle" => Ok(TruckKind::FiveAxle),
             _ => Err(UnknownTruck(s.to_string())),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TruckKind;
+
+    #[test]
+    fn scenario_files_may_name_trucks_as_the_command_line_does() {
+        for (text, kind) in [
+            ("\"2-axle\"", TruckKind::TwoAxle),
+            ("\"TwoAxle\"", TruckKind::TwoAxle),
+            ("\"3-axle\"", TruckKind::ThreeAxle),
+            ("\"5-axle\"", TruckKind::FiveAxle),
+        ] {
+            assert_eq!(serde_json::from_str::<TruckKind>(text).ok(), Some(kind), "{text}");
+        }
+        assert!(serde_json::from_str::<TruckKind>("\"4-axle\"").is_err());
     }
 }
