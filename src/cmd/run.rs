@@ -597,6 +597,33 @@ pub fn is_end_marker(r: &VehicleRecord) -> bool {
     r.flags & vehicle_flags::END_OF_STREAM != 0
 }
 
+/// Builds the stage executables when `bwim` runs under `cargo run` (which builds only the
+/// binary it runs: `cargo run --release -- run` on a fresh clone would find no stage), with
+/// the cargo, manifest and profile of the running `bwim` (the profile from its directory's
+/// name: `debug` is the dev profile). Outside cargo it does nothing: an installed `bwim` finds
+/// its stages beside it or says they are missing.
+fn build_stages(bin_dir: &Path) -> Result<()> {
+    let (Some(cargo), Some(manifest)) =
+        (std::env::var_os("CARGO"), std::env::var_os("CARGO_MANIFEST_DIR"))
+    else {
+        return Ok(());
+    };
+    let profile = bin_dir.file_name().and_then(|n| n.to_str()).unwrap_or("debug");
+    let profile = if profile == "debug" { "dev" } else { profile };
+    let mut cmd = std::process::Command::new(cargo);
+    cmd.arg("build").arg("--bins").arg("--profile").arg(profile);
+    cmd.arg("--manifest-path").arg(Path::new(&manifest).join("Cargo.toml"));
+    if let Some(target) = bin_dir.parent() {
+        cmd.arg("--target-dir").arg(target);
+    }
+    eprintln!("bwim run: building the stage executables (cargo build --bins --profile {profile})");
+    let status = cmd.status().context("running cargo to build the stage executables")?;
+    if !status.success() {
+        bail!("cargo could not build the stage executables ({status})");
+    }
+    Ok(())
+}
+
 /// Runs one pipeline as `plan` says and returns what it did. Signals must already be blocked
 /// ([`supervise::signals::block`]).
 pub fn execute(plan: &Plan) -> Result<Report> {
@@ -608,14 +635,23 @@ pub fn execute(plan: &Plan) -> Result<Report> {
     if cleaned_before > 0 {
         eprintln!("bwim run: removed the resources of {cleaned_before} dead node(s) of the prefix");
     }
-    for stage in STAGES {
-        let exe = stage_exe(plan, if stage == "acquire" { plan.source.stage() } else { stage });
-        if !plan.external.iter().any(|e| e == stage) && !exe.exists() {
-            bail!(
-                "stage executable {} not found (build them all with `cargo build --bins`)",
-                exe.display()
-            );
-        }
+    let missing = || {
+        STAGES
+            .iter()
+            .filter(|&&stage| !plan.external.iter().any(|e| e == stage))
+            .map(|&stage| {
+                stage_exe(plan, if stage == "acquire" { plan.source.stage() } else { stage })
+            })
+            .find(|exe| !exe.exists())
+    };
+    if missing().is_some() {
+        build_stages(&plan.bin_dir)?;
+    }
+    if let Some(exe) = missing() {
+        bail!(
+            "stage executable {} not found (build them all with `cargo build --release --bins`)",
+            exe.display()
+        );
     }
     let mut sup = Supervisor::new(supervise::Settings::default())?;
     // The books of event against vehicle need our weigher (an external one sends no
