@@ -652,6 +652,10 @@ fn filter_blocks(lp: &Lowpass, c: &mut [f64], t_len: usize) {
 /// Smallest pivot of the unit-column factor, relative to the largest, that is not singular.
 const MIN_PIVOT: f64 = 1e-7;
 
+/// Written out rather than nalgebra's QR: a Householder QR without pivoting stops reporting
+/// the orthogonal residual of the columns after a dependent one, and the column-pivoted QR
+/// does not keep the order (fitted columns first) that decides which column is given up.
+///
 /// Greedy Gram–Schmidt over the unit columns `phis` (model columns `keep`): the columns that
 /// are not a fixed vehicle's are taken first, in order, then the fixed vehicles' ones; a
 /// column whose part orthogonal to those taken is below [`MIN_PIVOT`] is dependent. `None`

@@ -203,9 +203,7 @@ impl Identifier {
             let mut params: Vec<(f64, Vec<f64>)> = lane_vehicles
                 .iter()
                 .map(|lv| {
-                    let v = lv
-                        .speed
-                        .unwrap_or_else(|| median(lv.axles.iter().map(|&a| uaxles[a].v).collect()));
+                    let v = lv.speed.unwrap_or_else(|| median_speed(&lv.axles, &uaxles));
                     let s_ref = self.chains[lv.chain].chain.s_ref();
                     // Each axle's own passage at s_ref (what was measured), not its entry time
                     // moved at another axle's speed.
@@ -342,7 +340,6 @@ impl Identifier {
                     clear_lanes.push(c);
                 }
             }
-            let ratio_of = |c: usize, axles: &[usize]| cross_ratio(amps, c, axles);
             if clear_lanes.is_empty() {
                 let c = (0..nc)
                     .max_by(|&x, &y| {
@@ -351,7 +348,7 @@ impl Identifier {
                         sx.total_cmp(&sy)
                     })
                     .unwrap_or(0);
-                let cross_ratio = ratio_of(c, &cl);
+                let cross_ratio = cross_ratio(amps, c, &cl);
                 out.push(LaneVehicle { chain: c, axles: cl.clone(), cross_ratio, speed: None });
                 continue;
             }
@@ -400,7 +397,7 @@ impl Identifier {
                 if axles.is_empty() {
                     continue;
                 }
-                let cross_ratio = ratio_of(c, &axles);
+                let cross_ratio = cross_ratio(amps, c, &axles);
                 out.push(LaneVehicle { chain: c, axles, cross_ratio, speed: None });
             }
         }
@@ -416,13 +413,12 @@ impl Identifier {
     /// gain its missing axles there.)
     fn lone_axles(
         &self,
-        lvs: Vec<LaneVehicle>,
+        mut lvs: Vec<LaneVehicle>,
         ua: &[UAxle],
         amps: &[Vec<f64>],
     ) -> Vec<LaneVehicle> {
         let s = &self.settings;
         let few = |lv: &LaneVehicle| lv.axles.len() < s.min_vehicle_axles;
-        let mut lvs = lvs;
         // Distance (m) between two axle sets at the slower of the speeds.
         let gap = |a: &[usize], b: &[usize]| {
             a.iter()
@@ -442,7 +438,7 @@ impl Identifier {
             let lone = lvs.remove(o);
             let host = &mut lvs[if k > o { k - 1 } else { k }];
             if !few(host) && host.speed.is_none() {
-                host.speed = Some(median(host.axles.iter().map(|&a| ua[a].v).collect()));
+                host.speed = Some(median_speed(&host.axles, ua));
             }
             for a in lone.axles {
                 if !host.axles.contains(&a) {
@@ -1123,7 +1119,7 @@ impl Identifier {
                 (v, sd.taus.clone(), sd.prominence_sigma.clone(), vt)
             }
             (_, None) => {
-                let v = median(lv.axles.iter().map(|&a| ua[a].v).collect());
+                let v = median_speed(&lv.axles, ua);
                 let taus: Vec<f64> = lv.axles.iter().map(|&a| ua[a].t_entry + s_ref / v).collect();
                 (v, taus, lv.axles.iter().map(|&a| ua[a].prominence).collect(), Vec::new())
             }
@@ -1168,6 +1164,11 @@ fn cross_ratio(amps: &[Vec<f64>], c: usize, axles: &[usize]) -> f64 {
         .filter(|&o| o != c)
         .map(|o| axles.iter().map(|&a| amps[o][a]).sum::<f64>() / own.max(1e-300))
         .fold(0.0, f64::max)
+}
+
+/// The median speed of merged axles `axles`.
+fn median_speed(axles: &[usize], ua: &[UAxle]) -> f64 {
+    median(axles.iter().map(|&a| ua[a].v).collect())
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

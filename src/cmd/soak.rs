@@ -234,8 +234,6 @@ struct Books {
     /// lane do (two vehicles read as one: its axles are in that record).
     merged: usize,
     in_gap: usize,
-    missed: usize,
-    phantoms: usize,
     /// Indices (into the truth) of the missed vehicles.
     missed_ids: Vec<usize>,
     /// The phantom records (lane, time, axles, speed, GVW, flags), for the JSON.
@@ -289,7 +287,6 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
         if gaps.iter().any(|&(a, z)| t.entry_time_s < z && exit > a) {
             b.in_gap += 1;
         } else {
-            b.missed += 1;
             b.missed_ids.push(k);
         }
     }
@@ -301,7 +298,6 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
                    "speed_mps": r.speed_m_s, "gvw_kn": r.gvw_kn, "flags": r.flags})
         })
         .collect();
-    b.phantoms = b.phantom_list.len();
     b
 }
 
@@ -471,8 +467,8 @@ fn summary(
         "matched": b.matched,
         "merged": b.merged,
         "in_gap": b.in_gap,
-        "missed": b.missed,
-        "phantom_records": b.phantoms,
+        "missed": b.missed_ids.len(),
+        "phantom_records": b.phantom_list.len(),
         "missed_vehicles": b.missed_ids.iter().map(|&k| {
             let t = &truth[k];
             json!({"id": t.id, "truck": t.truck.name(), "lane": t.lane, "lateral_y_m": t.lateral_y_m,
@@ -521,7 +517,7 @@ mod tests {
 
     /// matched, merged, in gap, missed, phantoms.
     fn counts(b: &Books) -> (usize, usize, usize, usize, usize) {
-        (b.matched, b.merged, b.in_gap, b.missed, b.phantoms)
+        (b.matched, b.merged, b.in_gap, b.missed_ids.len(), b.phantom_list.len())
     }
 
     #[test]
