@@ -4,7 +4,7 @@
 //! simulator paced at 100× real time) keeps its pace; the events identify cannot take while
 //! its buffer is full are dropped for it at once, counted by the filter, and every one of
 //! them comes out as a gap record (`not identified`) in the record file, in `bwim run`'s
-//! status lines and in its summary; every other event gives the records it gives without the delay.
+//! status lines and in its summary, as soon as identify sees the event ids jump; every other event gives the records it gives without the delay.
 
 mod pipeline_support;
 
@@ -73,6 +73,12 @@ fn a_slow_identify_never_holds_acquisition_back_and_its_dropped_events_are_gaps(
                 .any(|l| l.starts_with("bwim run: status:") && l.contains("not identified")),
             "the running status shows the gaps as they come\n{stderr}"
         );
+        // Reported when identify saw the ids jump, not given up later by the weigher.
+        let never = count_before(&stderr, "bwim-identify", "never received").expect("identify's");
+        assert_eq!(never, dropped, "identify names every event shed for it\n{stderr}");
+        for late in ["events without axles", "its axles never came"] {
+            assert!(!stderr.contains(late), "a gap waited for the weigher to give up\n{stderr}");
+        }
         let summary = format!("gaps: {dropped} gap record(s)");
         assert!(stdout.contains(&summary), "{summary:?} in\n{stdout}");
         assert!(stdout.contains(&format!("not identified {dropped}")), "{stdout}");

@@ -82,6 +82,17 @@ pub fn no_vehicle_record(header: &EventHeader) -> AxlesRecord {
     }
 }
 
+/// The placeholder for an event that never reached the identifier (its id was skipped):
+/// `NOT_RECEIVED | NO_VEHICLE | LAST_OF_EVENT`. The event's time is not known here.
+pub fn not_received_record(event_id: u64, trace: Trace) -> AxlesRecord {
+    AxlesRecord {
+        event_id,
+        flags: axle_flags::NOT_RECEIVED | axle_flags::NO_VEHICLE | axle_flags::LAST_OF_EVENT,
+        trace,
+        ..AxlesRecord::default()
+    }
+}
+
 /// The end-of-stream marker on **axles**.
 pub fn end_of_stream_axles(event_id: u64, trace: Trace) -> AxlesRecord {
     AxlesRecord { event_id, flags: axle_flags::END_OF_STREAM, trace, ..AxlesRecord::default() }

@@ -6,6 +6,9 @@
 //! identification finds none or fails (logged), so the weigher never waits for an event.
 //! Trace: the event's, plus identify `in` (event received) and `out` (just before each send).
 //! A filter `GAP` event (no window) is answered with the `NO_VEHICLE` placeholder.
+//! Event ids are consecutive: when they jump (events shed for this stage while its input
+//! buffer was full, or lost with a crashed filter), every skipped id is answered at once with
+//! a `NOT_RECEIVED` placeholder, so the weigher reports it as a gap without waiting.
 //! End of stream: forwarded as an `END_OF_STREAM` axles record; the loop ends.
 
 use std::cell::RefCell;
@@ -19,7 +22,7 @@ use bwim_bus::{
 };
 use bwim_site::Site;
 
-use crate::convert::{end_of_stream_axles, is_vehicle, no_vehicle_record};
+use crate::convert::{end_of_stream_axles, is_vehicle, no_vehicle_record, not_received_record};
 use crate::error::StageError;
 use crate::event_window::EventView;
 use crate::heap::HeapTrim;
@@ -43,6 +46,8 @@ pub struct IdentifyReport {
     pub failures: u64,
     /// Records whose send failed or reached no subscriber.
     pub undelivered: u64,
+    /// Event ids skipped on the input (never received), each answered with `NOT_RECEIVED`.
+    pub not_received: u64,
     /// The end of stream was seen and forwarded.
     pub end_of_stream: bool,
 }
@@ -52,6 +57,8 @@ pub struct IdentifyState {
     step: IdentifyStep,
     channels: usize,
     report: IdentifyReport,
+    /// The event id expected next (`None` before the first event of a fresh start).
+    expected: Option<u64>,
 }
 
 type AxlesPublisher<S> = BusPublisher<S, AxlesRecord, ()>;
@@ -63,7 +70,34 @@ impl IdentifyState {
             step: IdentifyStep::new(site)?,
             channels: site.channels.len(),
             report: IdentifyReport::default(),
+            expected: None,
         })
+    }
+
+    /// Events up to `id` were accounted for (by a crashed predecessor): the next one
+    /// expected is `id + 1`.
+    pub fn accounted_through(&mut self, id: u64) {
+        self.expected = Some(id.saturating_add(1));
+    }
+
+    /// Answers every id skipped before `id` with a `NOT_RECEIVED` placeholder, then expects
+    /// `id + 1`. An id below the expected one (a repeat) changes nothing.
+    fn skipped_before<S: Service>(&mut self, id: u64, out: &AxlesPublisher<S>, t_in: u64) {
+        let (skipped, expected) = skipped_ids(self.expected, id);
+        self.expected = expected;
+        if skipped.is_empty() {
+            return;
+        }
+        log_warn!(
+            "events {}..={} never reached this stage (shed while its input was full, or lost \
+             upstream): reported as not identified",
+            skipped.start,
+            skipped.end - 1
+        );
+        for skipped in skipped {
+            self.report.not_received += 1;
+            self.send(out, not_received_record(skipped, Trace::default()), t_in);
+        }
     }
 
     /// What was done so far.
@@ -97,15 +131,18 @@ impl IdentifyState {
         out: &AxlesPublisher<S>,
     ) -> Flow {
         let t_in = clock::monotonic_ns();
+        self.skipped_before(h.event_id, out, t_in);
         if h.flags & event_flags::END_OF_STREAM != 0 {
             self.send(out, end_of_stream_axles(h.event_id, h.trace), t_in);
             self.report.end_of_stream = true;
             log_info!(
-                "end of stream: {} events, {} vehicles, {} without vehicle, {} failed",
+                "end of stream: {} events, {} vehicles, {} without vehicle, {} failed, {} never \
+                 received",
                 self.report.events,
                 self.report.vehicles,
                 self.report.no_vehicle,
-                self.report.failures
+                self.report.failures,
+                self.report.not_received
             );
             return Flow::Stop;
         }
@@ -141,6 +178,17 @@ impl IdentifyState {
     }
 }
 
+/// The ids skipped when event `id` arrives while `expected` is the next one expected (`None`:
+/// nothing yet, so nothing skipped), and the id expected after it. A repeated or late id
+/// (below `expected`) skips nothing and changes nothing.
+fn skipped_ids(expected: Option<u64>, id: u64) -> (std::ops::Range<u64>, Option<u64>) {
+    match expected {
+        Some(e) if id < e => (e..e, expected),
+        Some(e) => (e..id, Some(id + 1)),
+        None => (id..id, Some(id + 1)),
+    }
+}
+
 /// Where a restarted identify stage takes over (given by the supervisor).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct IdentifyResume {
@@ -172,6 +220,9 @@ where
     input.update_connections()?;
     let output = ax.publisher()?;
     let state = RefCell::new(IdentifyState::new(site)?);
+    if let Some(n) = resume.skip_through_event {
+        state.borrow_mut().accounted_through(n);
+    }
     ready();
     let exit = {
         let heap = HeapTrim::default();
@@ -215,4 +266,19 @@ where
     let mut report = state.report.clone();
     report.exit = Some(exit);
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::skipped_ids;
+
+    #[test]
+    fn a_jump_in_the_event_ids_names_every_skipped_id_and_a_repeat_none() {
+        assert_eq!(skipped_ids(None, 7), (7..7, Some(8)), "the first event skips nothing");
+        assert_eq!(skipped_ids(Some(8), 8), (8..8, Some(9)));
+        assert_eq!(skipped_ids(Some(9), 12), (9..12, Some(13)), "9, 10 and 11 never came");
+        assert_eq!(skipped_ids(Some(13), 10), (13..13, Some(13)), "a repeat changes nothing");
+        // A restart that accounted through 4 and first gets 6: 5 was lost.
+        assert_eq!(skipped_ids(Some(5), 6), (5..6, Some(7)));
+    }
 }

@@ -17,7 +17,8 @@
 //!   that never completes is given up after `max_pending` newer entries, or left at the end of
 //!   stream: an event without axles becomes a `GAP` record (reason `NOT_IDENTIFIED`, also
 //!   written to the sinks), axles without event are only counted (the supervisor reports
-//!   events that never reached this stage).
+//!   events that never reached this stage). An event answered `NOT_RECEIVED` (identify saw
+//!   its id skipped) becomes that `GAP` record as soon as both have come.
 //! - A filter `GAP` event (a span the filter never searched) becomes a `GAP` record (reason
 //!   `NOT_FILTERED`). After a restart (`skip_through_event`), events up to that id, which the
 //!   event service's history sends again, are ignored; so are axles of events already done.
@@ -247,6 +248,11 @@ impl WeighState {
         self.report.events += 1;
         self.mark_finished(id);
         let mut axles = pending.records;
+        if axles.iter().any(|a| a.flags & axle_flags::NOT_RECEIVED != 0) {
+            // Identify never had this event (shed for it, or lost upstream).
+            self.gap(&event.header, gap_reason::NOT_IDENTIFIED, out);
+            return;
+        }
         axles.sort_by_key(|a| a.vehicle_index);
         match self.step.weigh(&event, &axles) {
             Ok(records) if !records.is_empty() => {

@@ -30,6 +30,11 @@ pub mod axle_flags {
     pub const NO_VEHICLE: u32 = 1 << 6;
     /// End-of-stream marker (no vehicle): every record of the stream was sent before it.
     pub const END_OF_STREAM: u32 = 1 << 7;
+    /// The event never reached the identifier (its input buffer was full and the event was
+    /// shed for it, or it was lost with a crashed stage): identify saw the event ids jump and
+    /// sends this (with `NO_VEHICLE | LAST_OF_EVENT`) for every id it skipped, so a weigher
+    /// reports the event as a gap (`NOT_IDENTIFIED`) at once instead of waiting for axles.
+    pub const NOT_RECEIVED: u32 = 1 << 8;
 }
 
 /// Quality figures of an identification.
