@@ -15,6 +15,9 @@
 //! 5. Per axle, the time of the isolated peak on each VSSB near its expected time (parabolic
 //!    sub-sample vertex): the paper's Eq. 14 speed per axle, used to split peaks into vehicles
 //!    of different speeds and by gaps longer than max_axle_spacing.
+//! 6. A vehicle (axles cut by time gaps) whose own speed differs from the window's by more than
+//!    `detect_restack_speed_ratio` is detected again at its own speed (steps 3–5), and those
+//!    axles replace its own when they stand out more (`restacked`).
 
 use bwim_site::IdentifySettings;
 use sci_find_peaks::{FindPeaksOptions, find_peaks};
@@ -121,6 +124,170 @@ fn local_peak(x: &[f64], centre: f64, half: f64) -> Option<f64> {
     Some(best as f64 + frac)
 }
 
+/// One detected axle: its passage time at the chain's reference position (s), stacked
+/// prominence (noise σ), isolated peak time on each VSSB (s, NaN where none) and own speed
+/// (Eq. 14 over those peak times, m/s).
+#[derive(Debug, Clone)]
+struct Axle {
+    tau: f64,
+    prom: f64,
+    times: Vec<f64>,
+    v: f64,
+}
+
+/// One chain's isolated strains and what every stack of them shares.
+struct Stacker<'a> {
+    chain: &'a Chain,
+    iso_raw: &'a [Vec<f64>],
+    fs: f64,
+    s: &'a IdentifySettings,
+    /// White-noise σ of the isolated strains (µε).
+    sigma: f64,
+    /// The largest prominence the relative threshold applies to (µε), as [`detect`]'s
+    /// `event_max_prominence` (0: the stack's own).
+    ref_prominence: f64,
+}
+
+impl Stacker<'_> {
+    /// The axles of the stack of the isolated strains at speed `v` (low-passed at
+    /// detect_cycles · v / l_PQ), and the stack's largest prominence (µε).
+    fn axles_at(&self, v: f64) -> Result<(Vec<Axle>, f64), IdentifyError> {
+        let Stacker { chain, iso_raw, fs, s, sigma, ref_prominence } = *self;
+        let n = iso_raw.first().map_or(0, Vec::len);
+        let base = chain.min_base();
+        let lp = Lowpass::new(s.lowpass_order, s.detect_cycles * v / base, fs)?;
+        let iso = lowpass_all(&lp, iso_raw)?;
+        let s_ref = chain.s_ref();
+        // VSSBs stacked: those free of a transfer force when asked and when any is.
+        let clean: Vec<usize> =
+            (0..chain.vssbs.len()).filter(|&k| !chain.vssb_has_transfer(k)).collect();
+        let stacked: Vec<usize> = if s.detect_skip_transfer_vssbs && !clean.is_empty() {
+            clean
+        } else {
+            (0..chain.vssbs.len()).collect()
+        };
+        let k_n = stacked.len() as f64;
+        let stack: Vec<f64> = (0..n)
+            .map(|i| {
+                stacked
+                    .iter()
+                    .map(|&k| interp(&iso[k], i as f64 + (chain.vssbs[k].s_o - s_ref) / v * fs))
+                    .sum::<f64>()
+                    / k_n
+            })
+            .collect();
+        let sigma_stack = sigma * lp.white_noise_gain(n)?;
+        let distance = ((s.min_axle_spacing_m / v * fs).floor() as usize).max(1);
+        let all = find_peaks(
+            &stack,
+            &FindPeaksOptions {
+                distance: Some(distance),
+                prominence: Some((Some(0.0), None)),
+                ..Default::default()
+            },
+        )
+        .map_err(|e| IdentifyError::Numerics(format!("find_peaks: {e}")))?;
+        let proms = all.properties.prominences.clone().unwrap_or_default();
+        let max_prom = proms.iter().fold(0.0, |m: f64, p| m.max(*p));
+        let thr = (s.detect_min_relative_prominence * max_prom.max(ref_prominence))
+            .max(s.detect_noise_sigmas * sigma_stack);
+        let mut axles: Vec<Axle> = Vec::new();
+        for (&p, &pr) in all.peaks.iter().zip(&proms) {
+            if pr < thr || stack[p] <= 0.0 {
+                continue;
+            }
+            let pos = local_peak(&stack, p as f64, 1.0).unwrap_or(p as f64);
+            let tau = pos / fs;
+            let half = 0.5 * base / v * fs;
+            let times: Vec<f64> = chain
+                .vssbs
+                .iter()
+                .zip(&iso)
+                .map(|(vb, x)| {
+                    local_peak(x, (tau + (vb.s_o - s_ref) / v) * fs, half)
+                        .map_or(f64::NAN, |q| q / fs)
+                })
+                .collect();
+            let vi = per_axle_speed(chain, &times).unwrap_or(v);
+            // The passage time at s_ref from the VSSB peaks at the axle's own speed.
+            let own: Vec<f64> = chain
+                .vssbs
+                .iter()
+                .zip(&times)
+                .filter(|(_, t)| t.is_finite())
+                .map(|(vb, t)| t - (vb.s_o - s_ref) / vi)
+                .collect();
+            let tau = if own.is_empty() { tau } else { own.iter().sum::<f64>() / own.len() as f64 };
+            let prom = pr / sigma_stack.max(1e-300);
+            let close = 0.5 * s.min_axle_spacing_m / vi;
+            let axle = Axle { tau, prom, times, v: vi };
+            match axles.iter_mut().find(|a| (a.tau - tau).abs() < close) {
+                Some(a) if a.prom < prom => *a = axle,
+                Some(_) => {}
+                None => axles.push(axle),
+            }
+        }
+        axles.sort_by(|a, b| a.tau.total_cmp(&b.tau));
+        Ok((axles, max_prom))
+    }
+
+    /// Detection again at a vehicle's own speed. The window's stack is taken at one speed (the
+    /// cross-correlation's, dominated by the heaviest vehicle); at another vehicle's speed the
+    /// VSSBs' responses are shifted by the wrong lag (ΔO·|1/v − 1/u|, half a triangle for 2 m at
+    /// 17 against 26 m/s) and low-passed for the wrong speed, so its lighter axles sink below the
+    /// threshold. The axles are cut into vehicles by time (a gap longer than max_axle_spacing at
+    /// the larger of the two speeds); a vehicle whose median own speed u differs from `v` by more
+    /// than `detect_restack_speed_ratio` is stacked again at u, and the axles found then in its
+    /// span (widened by max_axle_spacing / u, short of its neighbours) replace its own when their
+    /// prominences (in noise σ) add up to more: aligned at the right lag, every axle stands out
+    /// more; at a wrong one (per-axle speeds are noisy), less.
+    fn restacked(&self, v: f64, axles: Vec<Axle>) -> Result<Vec<Axle>, IdentifyError> {
+        let s = self.s;
+        let mut vehicles: Vec<Vec<Axle>> = Vec::new();
+        for a in axles {
+            let last = vehicles.last_mut().filter(|g| {
+                g.last().is_some_and(|l| (a.tau - l.tau) * a.v.max(l.v) <= s.max_axle_spacing_m)
+            });
+            match last {
+                Some(g) => g.push(a),
+                None => vehicles.push(vec![a]),
+            }
+        }
+        let mut out: Vec<Axle> = Vec::new();
+        for i in 0..vehicles.len() {
+            let g = &vehicles[i];
+            let mut speeds: Vec<f64> = g.iter().map(|a| a.v).filter(|u| u.is_finite()).collect();
+            speeds.sort_by(f64::total_cmp);
+            let Some(&u) = speeds.get(speeds.len() / 2) else {
+                out.extend(g.iter().cloned());
+                continue;
+            };
+            let u = u.clamp(s.min_speed_mps, s.max_speed_mps);
+            if (u / v - 1.0).abs() <= s.detect_restack_speed_ratio {
+                out.extend(g.iter().cloned());
+                continue;
+            }
+            let reach = s.max_axle_spacing_m / u;
+            let close = 0.5 * s.min_axle_spacing_m / u;
+            let prev = i.checked_sub(1).and_then(|j| vehicles[j].last()).map(|a| a.tau);
+            let next = vehicles.get(i + 1).and_then(|n| n.first()).map(|a| a.tau);
+            let lo = (g[0].tau - reach).max(prev.map_or(f64::NEG_INFINITY, |t| t + close));
+            let hi = (g[g.len() - 1].tau + reach).min(next.map_or(f64::INFINITY, |t| t - close));
+            let (found, _) = self.axles_at(u)?;
+            let mine: Vec<Axle> =
+                found.into_iter().filter(|a| (lo..=hi).contains(&a.tau)).collect();
+            let total = |x: &[Axle]| x.iter().map(|a| a.prom).sum::<f64>();
+            if total(&mine) > total(g) {
+                out.extend(mine);
+            } else {
+                out.extend(g.iter().cloned());
+            }
+        }
+        out.sort_by(|a, b| a.tau.total_cmp(&b.tau));
+        Ok(out)
+    }
+}
+
 /// Detects vehicles on a chain from its raw isolated strains. `event_max_prominence` is the
 /// largest stacked prominence over every chain of the event (µε; 0 = this chain's own): the
 /// relative prominence threshold applies to it, so that a chain far from every vehicle does not
@@ -150,86 +317,22 @@ pub fn detect(
     let lp1 = Lowpass::new(s.lowpass_order, s.detect_cycles * v0 / base, fs)?;
     let iso = lowpass_all(&lp1, iso_raw)?;
     let v = xcorr_speed(chain, &iso, fs, s).unwrap_or(v0);
-    let lp = Lowpass::new(s.lowpass_order, s.detect_cycles * v / base, fs)?;
-    let iso = lowpass_all(&lp, iso_raw)?;
-    let s_ref = chain.s_ref();
-    // VSSBs stacked: those free of a transfer force when asked and when any is.
-    let clean: Vec<usize> =
-        (0..chain.vssbs.len()).filter(|&k| !chain.vssb_has_transfer(k)).collect();
-    let stacked: Vec<usize> = if s.detect_skip_transfer_vssbs && !clean.is_empty() {
-        clean
-    } else {
-        (0..chain.vssbs.len()).collect()
-    };
-    let k_n = stacked.len() as f64;
-    let stack: Vec<f64> = (0..n)
-        .map(|i| {
-            stacked
-                .iter()
-                .map(|&k| interp(&iso[k], i as f64 + (chain.vssbs[k].s_o - s_ref) / v * fs))
-                .sum::<f64>()
-                / k_n
-        })
-        .collect();
-    let sigma_stack = sigma * lp.white_noise_gain(n)?;
-    let distance = ((s.min_axle_spacing_m / v * fs).floor() as usize).max(1);
-    let all = find_peaks(
-        &stack,
-        &FindPeaksOptions {
-            distance: Some(distance),
-            prominence: Some((Some(0.0), None)),
-            ..Default::default()
-        },
-    )
-    .map_err(|e| IdentifyError::Numerics(format!("find_peaks: {e}")))?;
-    let proms = all.properties.prominences.clone().unwrap_or_default();
-    let max_prom = proms.iter().fold(0.0, |m: f64, p| m.max(*p));
-    let thr = (s.detect_min_relative_prominence * max_prom.max(event_max_prominence))
-        .max(s.detect_noise_sigmas * sigma_stack);
-    let mut axles: Vec<(f64, f64, Vec<f64>, f64)> = Vec::new(); // (tau, prom/σ, peak times, v_i)
-    for (&p, &pr) in all.peaks.iter().zip(&proms) {
-        if pr < thr || stack[p] <= 0.0 {
-            continue;
-        }
-        let pos = local_peak(&stack, p as f64, 1.0).unwrap_or(p as f64);
-        let tau = pos / fs;
-        let half = 0.5 * base / v * fs;
-        let times: Vec<f64> = chain
-            .vssbs
-            .iter()
-            .zip(&iso)
-            .map(|(vb, x)| {
-                local_peak(x, (tau + (vb.s_o - s_ref) / v) * fs, half).map_or(f64::NAN, |q| q / fs)
-            })
-            .collect();
-        let vi = per_axle_speed(chain, &times).unwrap_or(v);
-        // The passage time at s_ref from the VSSB peaks at the axle's own speed.
-        let own: Vec<f64> = chain
-            .vssbs
-            .iter()
-            .zip(&times)
-            .filter(|(_, t)| t.is_finite())
-            .map(|(vb, t)| t - (vb.s_o - s_ref) / vi)
-            .collect();
-        let tau = if own.is_empty() { tau } else { own.iter().sum::<f64>() / own.len() as f64 };
-        let prom = pr / sigma_stack.max(1e-300);
-        let close = 0.5 * s.min_axle_spacing_m / vi;
-        match axles.iter_mut().find(|a| (a.0 - tau).abs() < close) {
-            Some(a) if a.1 < prom => *a = (tau, prom, times, vi),
-            Some(_) => {}
-            None => axles.push((tau, prom, times, vi)),
-        }
+    let mut stacker =
+        Stacker { chain, iso_raw, fs, s, sigma, ref_prominence: event_max_prominence };
+    let (mut axles, max_prom) = stacker.axles_at(v)?;
+    if s.detect_restack_speed_ratio > 0.0 {
+        stacker.ref_prominence = max_prom.max(event_max_prominence);
+        axles = stacker.restacked(v, axles)?;
     }
-    axles.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Split into vehicles: by per-axle speed (a ratio above SPEED_SPLIT between consecutive
     // speeds, both sides with at least two axles), then by gaps longer than max_axle_spacing.
     const SPEED_SPLIT: f64 = 1.2;
     let mut order: Vec<usize> = (0..axles.len()).collect();
-    order.sort_by(|&a, &b| axles[a].3.total_cmp(&axles[b].3));
+    order.sort_by(|&a, &b| axles[a].v.total_cmp(&axles[b].v));
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for &i in &order {
         match groups.last_mut() {
-            Some(g) if axles[i].3 <= SPEED_SPLIT * axles[*g.last().unwrap_or(&i)].3 => g.push(i),
+            Some(g) if axles[i].v <= SPEED_SPLIT * axles[*g.last().unwrap_or(&i)].v => g.push(i),
             _ => groups.push(vec![i]),
         }
     }
@@ -246,21 +349,21 @@ pub fn detect(
     }
     let mut seeds: Vec<Seed> = Vec::new();
     for mut g in groups {
-        g.sort_by(|&a, &b| axles[a].0.total_cmp(&axles[b].0));
-        let mut speeds: Vec<f64> = g.iter().map(|&i| axles[i].3).collect();
+        g.sort_by(|&a, &b| axles[a].tau.total_cmp(&axles[b].tau));
+        let mut speeds: Vec<f64> = g.iter().map(|&i| axles[i].v).collect();
         speeds.sort_by(f64::total_cmp);
         let vm = if speeds.len() >= 2 { speeds[speeds.len() / 2] } else { v };
         let mut cur: Vec<usize> = Vec::new();
         for (n_i, &i) in g.iter().enumerate() {
             cur.push(i);
             let end = n_i + 1 == g.len()
-                || (axles[g[n_i + 1]].0 - axles[i].0) * vm > s.max_axle_spacing_m;
+                || (axles[g[n_i + 1]].tau - axles[i].tau) * vm > s.max_axle_spacing_m;
             if end {
                 seeds.push(Seed {
                     v: vm,
-                    taus: cur.iter().map(|&i| axles[i].0).collect(),
-                    prominence_sigma: cur.iter().map(|&i| axles[i].1).collect(),
-                    peak_times: cur.iter().map(|&i| axles[i].2.clone()).collect(),
+                    taus: cur.iter().map(|&i| axles[i].tau).collect(),
+                    prominence_sigma: cur.iter().map(|&i| axles[i].prom).collect(),
+                    peak_times: cur.iter().map(|&i| axles[i].times.clone()).collect(),
                 });
                 cur.clear();
             }

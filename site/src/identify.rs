@@ -66,6 +66,11 @@ pub struct IdentifySettings {
     /// A detected peak needs a prominence of at least this many noise standard deviations (of
     /// the processed detection signal).
     pub detect_noise_sigmas: f64,
+    /// Detection stacks the VSSBs at the window's speed (the cross-correlation's); a vehicle
+    /// whose own speed (Eq. 14 per axle, median) differs from it by more than this fraction is
+    /// detected again at its own speed (its lighter axles are smeared by the wrong lag).
+    /// 0 turns it off.
+    pub detect_restack_speed_ratio: f64,
     /// Low-pass of the model fit (data and model filtered alike), in cycles per VSSB base
     /// (f_c = cycles · v / l_PQ); `None` fits the raw window (least squares is then the
     /// maximum-likelihood estimator under white noise).
@@ -171,6 +176,7 @@ impl Default for IdentifySettings {
             detect_cycles: 1.0,
             detect_min_relative_prominence: 0.08,
             detect_noise_sigmas: 4.0,
+            detect_restack_speed_ratio: 0.1,
             fit_lowpass_cycles: None,
             fit_blocks_per_base: 16.0,
             lowpass_order: 4,
@@ -251,6 +257,7 @@ impl IdentifySettings {
         }
         let fractions = [
             ("detect_min_relative_prominence", self.detect_min_relative_prominence),
+            ("detect_restack_speed_ratio", self.detect_restack_speed_ratio),
             ("min_relative_axle_load", self.min_relative_axle_load),
             ("cross_lane_ratio", self.cross_lane_ratio),
             ("shared_axle_min_ratio", self.shared_axle_min_ratio),
