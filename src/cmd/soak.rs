@@ -17,8 +17,12 @@
 //! Missed vehicles are the identification's misses (vehicles merged into a neighbour's event),
 //! which a clean run of the same traffic has too: compare with `--kill-every 0`.
 //! Memory growth per stage is that of its longest-lived process (a restarted stage starts
-//! afresh), from its first sample after `--warm-up` to its last; `rss_growth_pct` is the
-//! largest. `VmRSS` counts the touched pages of iceoryx2's shared segments too (`RssShmem`,
+//! afresh), over its samples after `--warm-up` (one every 2 s): the median of the last quarter
+//! of them against the median of the first quarter (`*_start_kb`, `*_end_kb`). A leak moves
+//! the whole level; a backlog (events queued in a slow stage, a heap not yet trimmed) moves a
+//! few samples, and so swung the first-against-last figure of earlier soaks by ±80 % between
+//! runs of the same code. With fewer than eight samples, the first and the last. `rss_growth_pct`
+//! is the largest over the stages. `VmRSS` counts the touched pages of iceoryx2's shared segments too (`RssShmem`,
 //! bounded by the QoS, and growing as a publisher's pool is first used); `anon_growth_pct` is
 //! the growth of private memory alone (`RssAnon`: the heap, where a leak would show).
 //! Shared-memory files of the run's prefix left after it are counted.
@@ -142,15 +146,33 @@ fn memory_kb(pid: i32) -> Option<MemoryNow> {
 }
 
 /// Memory of one process of a stage.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct ProcessMemory {
     started: Instant,
-    /// The first sample after the warm-up.
-    first: Option<MemoryNow>,
-    /// The last sample.
-    last: MemoryNow,
+    /// The samples after the warm-up, oldest first.
+    samples: Vec<MemoryNow>,
     peak_kb: u64,
     last_seen: Instant,
+}
+
+/// The level of a memory figure at the start and at the end of `samples` (kB): the medians of
+/// their first and last quarters (the first and last samples when there are fewer than eight).
+fn start_end_kb(samples: &[MemoryNow], kb: fn(&MemoryNow) -> u64) -> Option<(u64, u64)> {
+    let median = |part: &[MemoryNow]| {
+        let mut v: Vec<u64> = part.iter().map(kb).collect();
+        v.sort_unstable();
+        v.get(v.len() / 2).copied()
+    };
+    match samples.len() {
+        0 => None,
+        n if n < 8 => Some((kb(&samples[0]), kb(&samples[n - 1]))),
+        n => Some((median(&samples[..n / 4])?, median(&samples[n - n / 4..])?)),
+    }
+}
+
+/// Growth (%) from `start` to `end`; `None` from 0.
+fn growth_pct((start, end): (u64, u64)) -> Option<f64> {
+    (start > 0).then(|| (end as f64 - start as f64) / start as f64 * 100.0)
 }
 
 /// What the chaos thread did and saw.
@@ -181,16 +203,14 @@ fn chaos(prefix: &str, kill_every: f64, warm_up: Duration, seed: u64, stop: &Ato
                     let m = c.memory.entry(stage.into()).or_default().entry(pid).or_insert(
                         ProcessMemory {
                             started: now,
-                            first: None,
-                            last: mem,
+                            samples: Vec::new(),
                             peak_kb: mem.hwm,
                             last_seen: now,
                         },
                     );
-                    if m.first.is_none() && now.duration_since(m.started) >= warm_up {
-                        m.first = Some(mem);
+                    if now.duration_since(m.started) >= warm_up {
+                        m.samples.push(mem);
                     }
-                    m.last = mem;
                     m.peak_kb = m.peak_kb.max(mem.hwm);
                     m.last_seen = now;
                 }
@@ -415,17 +435,12 @@ fn summary(
     for (stage, procs) in &chaos.memory {
         let longest = procs
             .values()
-            .filter(|m| m.first.is_some())
+            .filter(|m| !m.samples.is_empty())
             .max_by_key(|m| m.last_seen.duration_since(m.started));
         let peak = procs.values().map(|m| m.peak_kb).max().unwrap_or(0);
-        let span = longest.and_then(|m| m.first.map(|first| (first, m.last)));
-        let (start, end) = (span.map(|(s, _)| s), span.map(|(_, e)| e));
-        let pct = |kb: fn(&MemoryNow) -> u64| {
-            span.and_then(|(s, e)| {
-                (kb(&s) > 0).then(|| (kb(&e) as f64 - kb(&s) as f64) / kb(&s) as f64 * 100.0)
-            })
-        };
-        let (growth, anon_growth) = (pct(|m| m.rss), pct(|m| m.anon));
+        let level = |kb: fn(&MemoryNow) -> u64| longest.and_then(|m| start_end_kb(&m.samples, kb));
+        let (rss, anon, shmem) = (level(|m| m.rss), level(|m| m.anon), level(|m| m.shmem));
+        let (growth, anon_growth) = (rss.and_then(growth_pct), anon.and_then(growth_pct));
         let larger = |a: Option<f64>, b: Option<f64>| match (a, b) {
             (Some(a), Some(b)) => Some(a.max(b)),
             (a, b) => a.or(b),
@@ -436,14 +451,15 @@ fn summary(
             stage.clone(),
             json!({
                 "processes": procs.len(),
-                "rss_start_kb": start.map(|m| m.rss),
-                "rss_end_kb": end.map(|m| m.rss),
+                "rss_start_kb": rss.map(|r| r.0),
+                "rss_end_kb": rss.map(|r| r.1),
                 "peak_rss_kb": peak,
                 "rss_growth_pct": growth,
-                "anon_start_kb": start.map(|m| m.anon),
-                "anon_end_kb": end.map(|m| m.anon),
+                "anon_start_kb": anon.map(|r| r.0),
+                "anon_end_kb": anon.map(|r| r.1),
                 "anon_growth_pct": anon_growth,
-                "shmem_end_kb": end.map(|m| m.shmem),
+                "shmem_end_kb": shmem.map(|r| r.1),
+                "samples": longest.map(|m| m.samples.len()),
                 "longest_process_s": longest.map(|m| m.last_seen.duration_since(m.started).as_secs_f64()),
             }),
         );
@@ -518,6 +534,26 @@ mod tests {
     /// matched, merged, in gap, missed, phantoms.
     fn counts(b: &Books) -> (usize, usize, usize, usize, usize) {
         (b.matched, b.merged, b.in_gap, b.missed_ids.len(), b.phantom_list.len())
+    }
+
+    #[test]
+    fn memory_growth_is_that_of_the_level_not_of_a_backlog_at_either_end() {
+        let at = |rss: u64| MemoryNow { rss, ..MemoryNow::default() };
+        // A flat 100 MB with backlogs of 180 MB, one of them at the very end.
+        let mut flat: Vec<MemoryNow> =
+            (0..40).map(|i| at(if i % 7 == 3 { 180 } else { 100 })).collect();
+        flat.push(at(180));
+        let level = start_end_kb(&flat, |m| m.rss).expect("a level");
+        assert_eq!(level, (100, 100));
+        assert_eq!(growth_pct(level), Some(0.0));
+        // A leak of 1 MB per sample moves both quarters' medians.
+        let leak: Vec<MemoryNow> = (0..40).map(|i| at(100 + i)).collect();
+        let (s, e) = start_end_kb(&leak, |m| m.rss).expect("a level");
+        assert!(e - s >= 25, "{s} -> {e}");
+        // Few samples: the first and the last.
+        assert_eq!(start_end_kb(&[at(10), at(30), at(20)], |m| m.rss), Some((10, 20)));
+        assert_eq!(start_end_kb(&[], |m| m.rss), None);
+        assert_eq!(growth_pct((0, 5)), None);
     }
 
     #[test]
