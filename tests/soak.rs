@@ -70,3 +70,18 @@ fn a_soak_with_random_kills_accounts_for_every_vehicle() {
         );
     });
 }
+
+#[test]
+fn a_soak_refuses_a_records_file_that_exists() {
+    watchdog("sokr", 60, |ctx| {
+        let file = ctx.path("old.jsonl");
+        std::fs::write(&file, "{}\n").unwrap();
+        let mut c = ctx.command(env!("CARGO_BIN_EXE_bwim"));
+        c.args(["soak", "--hours", "0.01", "--kill-every", "0", "--records"]).arg(&file);
+        let out = ctx.output(&mut c);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{stderr}");
+        assert!(stderr.contains("the file exists") && stderr.contains("old.jsonl"), "{stderr}");
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "{}\n", "the old file untouched");
+    });
+}

@@ -69,7 +69,8 @@ pub struct Args {
     /// Site file; default: the built-in simulated bridge.
     #[arg(long)]
     pub site: Option<PathBuf>,
-    /// Write the records here too (.jsonl, .csv or .sqlite).
+    /// Write the records here too (.jsonl, .csv or .sqlite); a new file (the sinks append,
+    /// and the records are read against this soak's truth).
     #[arg(long)]
     pub records: Vec<PathBuf>,
     /// Write the figures here (JSON).
@@ -331,6 +332,15 @@ pub fn run(args: &Args) -> Result<()> {
     }
     if !(args.warm_up.is_finite() && args.warm_up >= 0.0) {
         bail!("--warm-up must be ≥ 0 s, got {}", args.warm_up);
+    }
+    // The record sinks append (a site's log); a soak's records are read against its truth, so
+    // two soaks in one file would not match it.
+    if let Some(p) = args.records.iter().find(|p| p.exists()) {
+        bail!(
+            "--records {}: the file exists, and the sinks append to it; give a new file, or \
+             remove it first",
+            p.display()
+        );
     }
     supervise::signals::block().context("blocking signals")?;
     run::quiet_iceoryx();
