@@ -84,6 +84,9 @@ impl IdentifyState {
     /// `id + 1`. An id below the expected one (a repeat) changes nothing.
     fn skipped_before<S: Service>(&mut self, id: u64, out: &AxlesPublisher<S>, t_in: u64) {
         let (skipped, expected) = skipped_ids(self.expected, id);
+        if let Some(e) = self.expected.filter(|&e| id > e && skipped.is_empty()) {
+            log_warn!("event ids jumped from {e} to {id}: taken as a new numbering, not as losses");
+        }
         self.expected = expected;
         if skipped.is_empty() {
             return;
@@ -178,14 +181,22 @@ impl IdentifyState {
     }
 }
 
+/// The longest jump of the event ids answered id by id. Far more than any buffer holds; a
+/// longer one is not a loss but a new numbering (an upstream stage that broke the contract),
+/// and enumerating it could flood the axles service.
+const MAX_SKIPPED: u64 = 1 << 16;
+
 /// The ids skipped when event `id` arrives while `expected` is the next one expected (`None`:
 /// nothing yet, so nothing skipped), and the id expected after it. A repeated or late id
-/// (below `expected`) skips nothing and changes nothing.
+/// (below `expected`) skips nothing and changes nothing; a jump longer than [`MAX_SKIPPED`]
+/// skips nothing (logged by the caller).
 fn skipped_ids(expected: Option<u64>, id: u64) -> (std::ops::Range<u64>, Option<u64>) {
+    let next = Some(id.saturating_add(1));
     match expected {
         Some(e) if id < e => (e..e, expected),
-        Some(e) => (e..id, Some(id + 1)),
-        None => (id..id, Some(id + 1)),
+        Some(e) if id - e > MAX_SKIPPED => (id..id, next),
+        Some(e) => (e..id, next),
+        None => (id..id, next),
     }
 }
 
@@ -280,5 +291,12 @@ mod tests {
         assert_eq!(skipped_ids(Some(13), 10), (13..13, Some(13)), "a repeat changes nothing");
         // A restart that accounted through 4 and first gets 6: 5 was lost.
         assert_eq!(skipped_ids(Some(5), 6), (5..6, Some(7)));
+        // A new numbering, not a loss; the largest id does not overflow.
+        assert_eq!(
+            skipped_ids(Some(5), 5 + (1 << 20)),
+            (5 + (1 << 20)..5 + (1 << 20), Some(5 + (1 << 20) + 1))
+        );
+        assert_eq!(skipped_ids(Some(5), 5 + (1 << 16)).0.count(), 1 << 16);
+        assert_eq!(skipped_ids(None, u64::MAX), (u64::MAX..u64::MAX, Some(u64::MAX)));
     }
 }
