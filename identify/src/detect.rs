@@ -256,9 +256,7 @@ impl Stacker<'_> {
         let mut out: Vec<Axle> = Vec::new();
         for i in 0..vehicles.len() {
             let g = &vehicles[i];
-            let mut speeds: Vec<f64> = g.iter().map(|a| a.v).filter(|u| u.is_finite()).collect();
-            speeds.sort_by(f64::total_cmp);
-            let Some(&u) = speeds.get(speeds.len() / 2) else {
+            let Some(u) = median_speed(g) else {
                 out.extend(g.iter().cloned());
                 continue;
             };
@@ -273,19 +271,39 @@ impl Stacker<'_> {
             let next = vehicles.get(i + 1).and_then(|n| n.first()).map(|a| a.tau);
             let lo = (g[0].tau - reach).max(prev.map_or(f64::NEG_INFINITY, |t| t + close));
             let hi = (g[g.len() - 1].tau + reach).min(next.map_or(f64::INFINITY, |t| t - close));
-            let (found, _) = self.axles_at(u)?;
-            let mine: Vec<Axle> =
-                found.into_iter().filter(|a| (lo..=hi).contains(&a.tau)).collect();
+            // A stack at a wrong speed gives axles whose own speeds are nearer the truth:
+            // stack again at theirs, a few times, keeping the most prominent set.
             let total = |x: &[Axle]| x.iter().map(|a| a.prom).sum::<f64>();
-            if total(&mine) > total(g) {
-                out.extend(mine);
-            } else {
-                out.extend(g.iter().cloned());
+            let mut best: Vec<Axle> = g.clone();
+            let mut u = u;
+            for _ in 0..RESTACKS {
+                let (found, _) = self.axles_at(u)?;
+                let mine: Vec<Axle> =
+                    found.into_iter().filter(|a| (lo..=hi).contains(&a.tau)).collect();
+                let next = median_speed(&mine).map(|n| n.clamp(s.min_speed_mps, s.max_speed_mps));
+                if total(&mine) > total(&best) {
+                    best = mine;
+                }
+                match next {
+                    Some(n) if (n / u - 1.0).abs() > s.detect_restack_speed_ratio => u = n,
+                    _ => break,
+                }
             }
+            out.extend(best);
         }
         out.sort_by(|a, b| a.tau.total_cmp(&b.tau));
         Ok(out)
     }
+}
+
+/// Most stacks [`Stacker::restacked`] takes for one vehicle.
+const RESTACKS: usize = 3;
+
+/// The median own speed of `axles` (the upper one of an even count), if any is finite.
+fn median_speed(axles: &[Axle]) -> Option<f64> {
+    let mut speeds: Vec<f64> = axles.iter().map(|a| a.v).filter(|u| u.is_finite()).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.get(speeds.len() / 2).copied()
 }
 
 /// Detects vehicles on a chain from its raw isolated strains. `event_max_prominence` is the
