@@ -4,7 +4,8 @@
 //! simulator paced at 100× real time) keeps its pace; the events identify cannot take while
 //! its buffer is full are dropped for it at once, counted by the filter, and every one of
 //! them comes out as a gap record (`not identified`) in the record file, in `bwim run`'s
-//! status lines and in its summary, as soon as identify sees the event ids jump; every other event gives the records it gives without the delay.
+//! status lines and in its summary, as soon as identify sees the event ids jump; every other
+//! event gives the records it gives without the delay.
 
 mod pipeline_support;
 

@@ -6,7 +6,7 @@
 //! file it was recorded with, FROM_S..TO_S the span in seconds of stream time (sample index /
 //! sample rate, the records' `entry_time_s` clock; leave the detector ~20 s before the vehicle
 //! to learn its baseline). OUT_DIR gets `recording.csv` (time from 0 at the first written
-//! sample; the offset is printed) and a copy of the site file with its influence-line file.
+//! sample; the offset is printed) and the site (`site.toml` with `il.toml`, whole).
 //! Whole blocks are written: the span is widened to the blocks it touches.
 
 use std::path::{Path, PathBuf};
@@ -32,7 +32,7 @@ fn main() -> Result<()> {
     let names: Vec<String> = site.channels.iter().map(|c| c.name.clone()).collect();
     let out = PathBuf::from(out);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    copy_site(Path::new(site_file), &out)?;
+    bwim_site::save(&site, &out)?;
     let reader = RawLogReader::open(log).with_context(|| format!("opening raw log {log}"))?;
     let (a, b) = ((from * fs).floor() as u64, (to * fs).ceil() as u64);
     let csv = out.join("recording.csv");
@@ -73,18 +73,5 @@ fn main() -> Result<()> {
         csv.display(),
         first as f64 / fs
     );
-    Ok(())
-}
-
-/// Copies the site file and the influence-line file it names (same directory) into `out`.
-fn copy_site(site_file: &Path, out: &Path) -> Result<()> {
-    std::fs::copy(site_file, out.join("site.toml"))
-        .with_context(|| format!("copying {}", site_file.display()))?;
-    let dir = site_file.parent().unwrap_or(Path::new("."));
-    let il = dir.join("il.toml");
-    if il.exists() {
-        std::fs::copy(&il, out.join("il.toml"))
-            .with_context(|| format!("copying {}", il.display()))?;
-    }
     Ok(())
 }

@@ -146,26 +146,21 @@ struct Stacker<'a> {
     /// The largest prominence the relative threshold applies to (µε), as [`detect`]'s
     /// `event_max_prominence` (0: the stack's own).
     ref_prominence: f64,
+    /// The VSSBs stacked: those free of a transfer force when asked and when any is.
+    stacked: Vec<usize>,
 }
 
 impl Stacker<'_> {
     /// The axles of the stack of the isolated strains at speed `v` (low-passed at
     /// detect_cycles · v / l_PQ), and the stack's largest prominence (µε).
     fn axles_at(&self, v: f64) -> Result<(Vec<Axle>, f64), IdentifyError> {
-        let Stacker { chain, iso_raw, fs, s, sigma, ref_prominence } = *self;
+        let Stacker { chain, iso_raw, fs, s, sigma, ref_prominence, .. } = *self;
         let n = iso_raw.first().map_or(0, Vec::len);
         let base = chain.min_base();
         let lp = Lowpass::new(s.lowpass_order, s.detect_cycles * v / base, fs)?;
         let iso = lowpass_all(&lp, iso_raw)?;
         let s_ref = chain.s_ref();
-        // VSSBs stacked: those free of a transfer force when asked and when any is.
-        let clean: Vec<usize> =
-            (0..chain.vssbs.len()).filter(|&k| !chain.vssb_has_transfer(k)).collect();
-        let stacked: Vec<usize> = if s.detect_skip_transfer_vssbs && !clean.is_empty() {
-            clean
-        } else {
-            (0..chain.vssbs.len()).collect()
-        };
+        let stacked = &self.stacked;
         let k_n = stacked.len() as f64;
         let stack: Vec<f64> = (0..n)
             .map(|i| {
@@ -335,8 +330,15 @@ pub fn detect(
     let lp1 = Lowpass::new(s.lowpass_order, s.detect_cycles * v0 / base, fs)?;
     let iso = lowpass_all(&lp1, iso_raw)?;
     let v = xcorr_speed(chain, &iso, fs, s).unwrap_or(v0);
+    let clean: Vec<usize> =
+        (0..chain.vssbs.len()).filter(|&k| !chain.vssb_has_transfer(k)).collect();
+    let stacked: Vec<usize> = if s.detect_skip_transfer_vssbs && !clean.is_empty() {
+        clean
+    } else {
+        (0..chain.vssbs.len()).collect()
+    };
     let mut stacker =
-        Stacker { chain, iso_raw, fs, s, sigma, ref_prominence: event_max_prominence };
+        Stacker { chain, iso_raw, fs, s, sigma, ref_prominence: event_max_prominence, stacked };
     let (mut axles, max_prom) = stacker.axles_at(v)?;
     if s.detect_restack_speed_ratio > 0.0 {
         stacker.ref_prominence = max_prom.max(event_max_prominence);

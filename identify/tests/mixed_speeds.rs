@@ -57,7 +57,7 @@ fn a_fast_light_truck_behind_a_slow_heavy_one_is_read_at_its_own_speed() {
         let r = at_speed(&out, fast).unwrap();
         if r.axle_count == 3 {
             for (a, b) in r.spacings_m.iter().zip(&p[1].truck.spacings) {
-                assert!((a - b).abs() / b < 0.06, "{slow}/{fast}: spacing {a} for {b}");
+                assert!((a - b).abs() / b < 0.05, "{slow}/{fast}: spacing {a} for {b}");
             }
         }
         // The control: one stack at the window's speed.

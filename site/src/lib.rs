@@ -36,7 +36,7 @@ pub use error::SiteError;
 pub use filter::{CutoffRule, DetectionSettings, FilterSettings, HealthSettings, TriggerPolarity};
 pub use identify::{FitSignal, IdentifySettings, SpeedMethod};
 pub use lane::{Direction, Lane};
-pub use load::{InfluenceLineFile, load};
+pub use load::{InfluenceLineFile, load, save};
 pub use raw_log::{MIN_SEGMENT_BYTES, RawLogSettings, RawLogSync};
 pub use weigh::{InfluenceLine, Interpolation, SignalMode, Unknowns, WeighSettings};
 

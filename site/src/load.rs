@@ -7,7 +7,7 @@
 //! (`classify.table_file`) is read into `classify.table`, and `table_file` is cleared so that the
 //! loaded site, written out again, is whole wherever it is written.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -64,4 +64,21 @@ pub fn load(path: &Path) -> Result<Site, SiteError> {
     }
     site.validate()?;
     Ok(site)
+}
+
+/// Writes `site` into `dir` as `site.toml` with its influence lines in `il.toml` beside it
+/// (`weigh.influence_line_file = "il.toml"`), as [`load`] reads them back; returns the site
+/// file's path. A loaded site (lines merged inline) is written whole.
+pub fn save(site: &Site, dir: &Path) -> Result<PathBuf, SiteError> {
+    let write = |path: PathBuf, text: String| {
+        std::fs::write(&path, text)
+            .map_err(|e| SiteError::Io { path: path.display().to_string(), reason: e.to_string() })
+            .map(|()| path)
+    };
+    let lines = InfluenceLineFile { influence_lines: site.weigh.influence_lines.clone() };
+    let mut out = site.clone();
+    out.weigh.influence_lines.clear();
+    out.weigh.influence_line_file = Some("il.toml".into());
+    write(dir.join("il.toml"), lines.to_toml_string()?)?;
+    write(dir.join("site.toml"), out.to_toml_string()?)
 }

@@ -34,7 +34,7 @@ use anyhow::{Context, Result, bail};
 use bwim_bus::iceoryx2::prelude::{PortFactory, ServiceName, ipc};
 use bwim_bus::iceoryx2::service::Service;
 use bwim_bus::{AxlesRecord, BusConfig, EventHeader, RawHeader, VehicleRecord, vehicle_flags};
-use bwim_site::{InfluenceLineFile, Site};
+use bwim_site::Site;
 
 use crate::supervise::latency::LatencyStats;
 use crate::supervise::monitor::{EventSpan, Monitor, Seen, SharedProgress, Watch, with_progress};
@@ -429,16 +429,7 @@ pub fn site_for_stages(site: Option<&Path>, dir: &Path) -> Result<(PathBuf, Site
         return Ok((p.to_path_buf(), s));
     }
     let site = super::builtin_site()?;
-    let lines = InfluenceLineFile { influence_lines: site.weigh.influence_lines.clone() };
-    let mut out = site.clone();
-    out.weigh.influence_lines.clear();
-    out.weigh.influence_line_file = Some("il.toml".into());
-    let il = dir.join("il.toml");
-    std::fs::write(&il, lines.to_toml_string()?)
-        .with_context(|| format!("writing {}", il.display()))?;
-    let path = dir.join("site.toml");
-    std::fs::write(&path, out.to_toml_string()?)
-        .with_context(|| format!("writing {}", path.display()))?;
+    let path = bwim_site::save(&site, dir).context("writing the built-in site")?;
     Ok((path, site))
 }
 

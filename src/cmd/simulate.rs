@@ -24,7 +24,7 @@ use bwim_sim::traffic::{Scenario, TrafficConfig, TrafficGenerator, VehicleSpec};
 use bwim_sim::truth::Truth;
 use bwim_sim::vehicle::TruckKind;
 use bwim_sim::{BridgeModel, BridgeSolver, SimSettings, Simulation};
-use bwim_site::{InfluenceLineFile, Site};
+use bwim_site::Site;
 
 /// Where a single truck drives across the deck.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,16 +244,10 @@ fn read_scenario(path: &Path) -> Result<Scenario> {
 
 /// Writes `site.toml` and `il.toml` (theoretical influence lines of the FE model).
 fn write_site(dir: &Path, bridge: &BridgeModel, site: &Site) -> Result<()> {
-    let lines = InfluenceLineFile { influence_lines: super::theoretical_lines(bridge, site)? };
-    let mut out_site = site.clone();
-    out_site.weigh.influence_lines.clear();
-    out_site.weigh.influence_line_file = Some("il.toml".into());
-    let il_path = dir.join("il.toml");
-    fs::write(&il_path, lines.to_toml_string()?)
-        .with_context(|| format!("writing {}", il_path.display()))?;
-    let site_path = dir.join("site.toml");
-    fs::write(&site_path, out_site.to_toml_string()?)
-        .with_context(|| format!("writing {}", site_path.display()))?;
+    let mut out = site.clone();
+    out.weigh.influence_lines = super::theoretical_lines(bridge, site)?;
+    bwim_site::save(&out, dir)
+        .with_context(|| format!("writing the site into {}", dir.display()))?;
     Ok(())
 }
 

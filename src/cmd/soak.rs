@@ -20,11 +20,12 @@
 //! afresh), over its samples after `--warm-up` (one every 2 s): the median of the last quarter
 //! of them against the median of the first quarter (`*_start_kb`, `*_end_kb`). A leak moves
 //! the whole level; a backlog (events queued in a slow stage, a heap not yet trimmed) moves a
-//! few samples, and so swung the first-against-last figure of earlier soaks by ±80 % between
-//! runs of the same code. With fewer than eight samples, the first and the last. `rss_growth_pct`
-//! is the largest over the stages. `VmRSS` counts the touched pages of iceoryx2's shared segments too (`RssShmem`,
-//! bounded by the QoS, and growing as a publisher's pool is first used); `anon_growth_pct` is
-//! the growth of private memory alone (`RssAnon`: the heap, where a leak would show).
+//! few samples, and so swung the first-against-last figure (identify's private memory +62 %
+//! and −30 % in two 6 h soaks of one build). With fewer than eight samples, the first and the
+//! last. `rss_growth_pct` is the largest over the stages. `VmRSS` counts the touched pages of
+//! iceoryx2's shared segments too (`RssShmem`, bounded by the QoS, and growing as a
+//! publisher's pool is first used); `anon_growth_pct` is the growth of private memory alone
+//! (`RssAnon`: the heap, where a leak would show).
 //! Shared-memory files of the run's prefix left after it are counted.
 //!
 //! The acquire simulator writes the raw log (in the run directory, removed at the end unless

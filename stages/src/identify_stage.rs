@@ -83,23 +83,25 @@ impl IdentifyState {
     /// Answers every id skipped before `id` with a `NOT_RECEIVED` placeholder, then expects
     /// `id + 1`. An id below the expected one (a repeat) changes nothing.
     fn skipped_before<S: Service>(&mut self, id: u64, out: &AxlesPublisher<S>, t_in: u64) {
-        let (skipped, expected) = skipped_ids(self.expected, id);
-        if let Some(e) = self.expected.filter(|&e| id > e && skipped.is_empty()) {
-            log_warn!("event ids jumped from {e} to {id}: taken as a new numbering, not as losses");
-        }
+        let (skip, expected) = skipped_ids(self.expected, id);
         self.expected = expected;
-        if skipped.is_empty() {
-            return;
-        }
-        log_warn!(
-            "events {}..={} never reached this stage (shed while its input was full, or lost \
-             upstream): reported as not identified",
-            skipped.start,
-            skipped.end - 1
-        );
-        for skipped in skipped {
-            self.report.not_received += 1;
-            self.send(out, not_received_record(skipped, Trace::default()), t_in);
+        match skip {
+            Skip::None => {}
+            Skip::Renumbered { from } => {
+                log_warn!("event ids jumped from {from} to {id}: a new numbering, not losses");
+            }
+            Skip::Lost(ids) => {
+                log_warn!(
+                    "events {}..={} never reached this stage (shed while its input was full, \
+                     or lost upstream): reported as not identified",
+                    ids.start,
+                    ids.end - 1
+                );
+                for lost in ids {
+                    self.report.not_received += 1;
+                    self.send(out, not_received_record(lost, Trace::default()), t_in);
+                }
+            }
         }
     }
 
@@ -186,17 +188,27 @@ impl IdentifyState {
 /// and enumerating it could flood the axles service.
 const MAX_SKIPPED: u64 = 1 << 16;
 
-/// The ids skipped when event `id` arrives while `expected` is the next one expected (`None`:
-/// nothing yet, so nothing skipped), and the id expected after it. A repeated or late id
-/// (below `expected`) skips nothing and changes nothing; a jump longer than [`MAX_SKIPPED`]
-/// skips nothing (logged by the caller).
-fn skipped_ids(expected: Option<u64>, id: u64) -> (std::ops::Range<u64>, Option<u64>) {
+/// What an arriving event id says about the ones before it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Skip {
+    /// It is the one expected, a repeat, or the first.
+    None,
+    /// These ids never came.
+    Lost(std::ops::Range<u64>),
+    /// A jump longer than [`MAX_SKIPPED`] from the expected id `from`.
+    Renumbered { from: u64 },
+}
+
+/// What event `id` skipped while `expected` is the next one expected (`None`: nothing yet),
+/// and the id expected after it. A repeated or late id (below `expected`) changes nothing.
+fn skipped_ids(expected: Option<u64>, id: u64) -> (Skip, Option<u64>) {
     let next = Some(id.saturating_add(1));
     match expected {
-        Some(e) if id < e => (e..e, expected),
-        Some(e) if id - e > MAX_SKIPPED => (id..id, next),
-        Some(e) => (e..id, next),
-        None => (id..id, next),
+        Some(e) if id < e => (Skip::None, expected),
+        Some(e) if id == e => (Skip::None, next),
+        Some(e) if id - e > MAX_SKIPPED => (Skip::Renumbered { from: e }, next),
+        Some(e) => (Skip::Lost(e..id), next),
+        None => (Skip::None, next),
     }
 }
 
@@ -281,22 +293,20 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::skipped_ids;
+    use super::{Skip, skipped_ids};
 
     #[test]
     fn a_jump_in_the_event_ids_names_every_skipped_id_and_a_repeat_none() {
-        assert_eq!(skipped_ids(None, 7), (7..7, Some(8)), "the first event skips nothing");
-        assert_eq!(skipped_ids(Some(8), 8), (8..8, Some(9)));
-        assert_eq!(skipped_ids(Some(9), 12), (9..12, Some(13)), "9, 10 and 11 never came");
-        assert_eq!(skipped_ids(Some(13), 10), (13..13, Some(13)), "a repeat changes nothing");
+        assert_eq!(skipped_ids(None, 7), (Skip::None, Some(8)), "the first event skips nothing");
+        assert_eq!(skipped_ids(Some(8), 8), (Skip::None, Some(9)));
+        assert_eq!(skipped_ids(Some(9), 12), (Skip::Lost(9..12), Some(13)), "9, 10, 11 lost");
+        assert_eq!(skipped_ids(Some(13), 10), (Skip::None, Some(13)), "a repeat changes nothing");
         // A restart that accounted through 4 and first gets 6: 5 was lost.
-        assert_eq!(skipped_ids(Some(5), 6), (5..6, Some(7)));
+        assert_eq!(skipped_ids(Some(5), 6), (Skip::Lost(5..6), Some(7)));
         // A new numbering, not a loss; the largest id does not overflow.
-        assert_eq!(
-            skipped_ids(Some(5), 5 + (1 << 20)),
-            (5 + (1 << 20)..5 + (1 << 20), Some(5 + (1 << 20) + 1))
-        );
-        assert_eq!(skipped_ids(Some(5), 5 + (1 << 16)).0.count(), 1 << 16);
-        assert_eq!(skipped_ids(None, u64::MAX), (u64::MAX..u64::MAX, Some(u64::MAX)));
+        let far = 5 + (1 << 20);
+        assert_eq!(skipped_ids(Some(5), far), (Skip::Renumbered { from: 5 }, Some(far + 1)));
+        assert_eq!(skipped_ids(Some(5), 5 + (1 << 16)).0, Skip::Lost(5..5 + (1 << 16)));
+        assert_eq!(skipped_ids(None, u64::MAX), (Skip::None, Some(u64::MAX)));
     }
 }
