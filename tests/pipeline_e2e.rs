@@ -5,7 +5,8 @@
 //!   (`bwim::pipeline::Pipeline`) on the same samples (`bwim simulate --traffic N`, same seed);
 //! - replaying the recording gives the records of the live simulated source;
 //! - the replay's block size does not change the records;
-//! - `--in-process` (threads over the local service) gives the same records;
+//! - `--in-process` (the stage loops as threads) gives the same records, and its source thread
+//!   outlives its readers;
 //! - `--external weigh` with the alternative weigher (`bwim-alt-weigh`) attached: its records
 //!   arrive;
 //! - SIGTERM to `bwim run` (processes, and in-process) leaves no process and no iceoryx2 file.
@@ -126,9 +127,6 @@ fn replay_gives_the_records_of_live_acquire_at_any_block_size() {
 }
 
 #[test]
-#[ignore = "flaky: in-process, a stage thread sometimes never sees the raw blocks (about 1 run \
-            in 3-4, over local:: and ipc::Service alike); the run then fails as stalled. See \
-            src/supervise/threads.rs"]
 fn in_process_gives_the_records_of_the_processes() {
     watchdog("inp", WATCHDOG_S, |ctx| {
         let (site, rec) = simulate(ctx, N, SEED);
@@ -140,6 +138,38 @@ fn in_process_gives_the_records_of_the_processes() {
         let (a, b) = (read_jsonl(&a), read_jsonl(&b));
         assert!(!a.is_empty());
         assert_same_records("in-process vs processes", &b, &a, 1e-12);
+    });
+}
+
+/// The in-process source keeps its publisher after its end of stream until its readers are
+/// gone. The bench's in-process run has the filter alone reading raw (it does not watch raw):
+/// when the source thread returned at once, its shared-memory segment went with it, the filter
+/// lost the blocks it had not mapped yet, and the run failed as stalled (3 of 6 bench runs of
+/// the old build). Three runs, each of which failed with about even odds.
+#[test]
+fn in_process_source_outlives_its_readers() {
+    watchdog("inb", 3 * 90, |ctx| {
+        let cache = s(&ctx.path("cache"));
+        for i in 0..3 {
+            let json = ctx.path(&format!("bench{i}.json"));
+            ctx.bwim(&[
+                "bench",
+                "--vehicles",
+                "3",
+                "--mode",
+                "in-process",
+                "--block-frames",
+                "4096",
+                "--cache",
+                &cache,
+                "--json",
+                &s(&json),
+            ]);
+            let text = std::fs::read_to_string(&json).expect("bench json");
+            let v: serde_json::Value = serde_json::from_str(&text).expect("bench json");
+            let vehicles = v["modes"]["in_process"]["vehicles"].as_u64();
+            assert!(vehicles.is_some_and(|n| n >= 1), "run {i}: vehicles {vehicles:?}: {text}");
+        }
     });
 }
 

@@ -5,7 +5,7 @@
 //! seed `--seed` — is simulated once with `bwim simulate` and cached as a native recording
 //! plus truth under `--cache` (default `target/bwim-bench/`). It is then replayed as fast as
 //! the pipeline takes it (`--speed 0`, backpressure, nothing dropped) through the
-//! multi-process pipeline and through the in-process one (threads over the local service).
+//! multi-process pipeline and through the in-process one (the stage loops as threads).
 //!
 //! Per mode: throughput (samples/s per channel, vehicles/s, × real time = seconds of signal
 //! per second of wall time, from the source's start to the weigher's end), the latency table

@@ -1,6 +1,6 @@
 //! `bwim run`: the whole pipeline — source, filter, identify, weigh — as supervised processes
-//! talking over iceoryx2 (or, with `--in-process`, as threads of this process over iceoryx2's
-//! local service), then the vehicles, the latency table and the CPU time of every stage.
+//! talking over iceoryx2 (or, with `--in-process`, as threads of this process, iceoryx2 between
+//! the threads), then the vehicles, the latency table and the CPU time of every stage.
 //!
 //! With no arguments it simulates 10 vehicles of random traffic on the built-in bridge as fast
 //! as the pipeline takes them (`--speed 0`) and finishes in seconds; `--speed 1` streams at
@@ -98,7 +98,7 @@ pub struct Args {
     /// Directory for the site files given to the stages and the latency file.
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
-    /// Run the stage loops as threads of this process over iceoryx2's local service.
+    /// Run the stage loops as threads of this process (iceoryx2 between the threads).
     #[arg(long)]
     pub in_process: bool,
     /// Print no per-vehicle table.
@@ -909,8 +909,7 @@ fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
             );
         }
     }
-    let mode =
-        if plan.in_process { "in-process (threads, local service)" } else { "processes (ipc)" };
+    let mode = if plan.in_process { "in-process (threads, ipc)" } else { "processes (ipc)" };
     println!(
         "\nbwim run: {} vehicle(s) weighed in {:.2} s, {mode}, prefix {}",
         s.vehicles,

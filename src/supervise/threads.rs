@@ -28,8 +28,10 @@ use super::monitor::{Monitor, Watch};
 use super::{CpuTime, End, Outcome, Settings, Supervisor, Wake, cleanup};
 use crate::cmd::run::{Plan, Report, Source, is_end_marker};
 
-// In-process threads use `ipc::Service`: with `local::Service` a stage thread missed a wake-up in
-// about one run in three (see `wait_threads`); shared memory between threads never did.
+// In-process threads use `ipc::Service`, as the processes do. (`local::Service` was left in
+// session 2 for stalls in about one run in three, then seen with `ipc::Service` too; their
+// cause was the source thread leaving at its end of stream, see [`linger`]. `local::Service`
+// was not tried again.)
 type L = ipc::Service;
 
 /// Names of the threads, by index (as in [`Wake::Thread`]).
@@ -50,15 +52,17 @@ pub fn execute(plan: &Plan) -> Result<Report> {
     let monitor = Monitor::start::<L>(&plan.bus, watch, is_end_marker, sup.sender())?;
     let stop_all = Arc::new(AtomicBool::new(false));
     let stop_source = Arc::new(AtomicBool::new(false));
+    let flags = SourceFlags { stop: stop_source.clone(), abort: stop_all.clone() };
     let (ready_tx, ready_rx) = channel::<usize>();
     let mut handles = Vec::new();
+    let mut source = None;
     for (i, stage) in THREADS.iter().enumerate().take(3) {
         handles.push(spawn_consumer(plan, i, stage, &stop_all, ready_tx.clone(), sup.sender())?);
     }
     let result = (|| -> Result<(Outcome, Duration)> {
         wait_ready(&mut sup, &ready_rx, 3)?;
         let started = Instant::now();
-        handles.push(spawn_source(plan, &stop_source, ready_tx.clone(), sup.sender())?);
+        source = Some(spawn_source(plan, flags, ready_tx.clone(), sup.sender())?);
         wait_ready(&mut sup, &ready_rx, 1)?;
         eprintln!("bwim run: pipeline running in-process (prefix {})", plan.bus.prefix);
         let deadline = plan.duration.map(|d| started + d);
@@ -86,7 +90,12 @@ pub fn execute(plan: &Plan) -> Result<Report> {
     for h in handles {
         let _ = h.join();
     }
-    let seen = monitor.finish()?;
+    // The source thread keeps its publisher until its last reader, the monitor, is gone.
+    let seen = monitor.finish();
+    if let Some(h) = source {
+        let _ = h.join();
+    }
+    let seen = seen?;
     let cpu = sup
         .thread_results()
         .iter()
@@ -107,13 +116,11 @@ pub fn execute(plan: &Plan) -> Result<Report> {
     })
 }
 
-/// [`Supervisor::wait`] for the four threads, failing as stalled when, once the source thread
-/// has returned, the process uses under 1 % of a core for 60 s: the stage threads all wait
-/// for input that will not come. (Seen in about one run in four with `local::Service`, and
-/// still in 3 of 10 runs with `ipc::Service` threads: the filter thread waits in `epoll_wait`
-/// in the bus stage loop and never sees the raw blocks the source sent — the send reported a
-/// subscriber reached — nor its end of stream. Not explained yet; the same stage loops as
-/// processes never showed it. A stall fails the run instead of hanging it.)
+/// [`Supervisor::wait`] for the four threads, failing as stalled when, once the source has
+/// reported (at its end of stream), the process uses under 1 % of a core for 60 s: the stage
+/// threads all wait for input that will not come. (Seen in one run in four before the source
+/// thread kept its publisher after its end of stream, see [`linger`]: a reader lost the blocks
+/// queued in a segment that was gone. Kept so that any stall fails the run, not hangs it.)
 fn wait_threads(sup: &mut Supervisor, deadline: Option<Instant>) -> Outcome {
     const STALL: Duration = Duration::from_secs(60);
     let mut since: Option<(Instant, f64)> = None;
@@ -125,7 +132,7 @@ fn wait_threads(sup: &mut Supervisor, deadline: Option<Instant>) -> Outcome {
             other => return other,
         }
         if !sup.thread_results().iter().any(|(i, _)| *i == 3) {
-            continue; // the source still runs
+            continue; // the source still sends
         }
         let cpu = CpuTime::this_process().total_s();
         match since {
@@ -225,24 +232,31 @@ fn spawn_consumer(
         .with_context(|| format!("starting the {stage} thread"))
 }
 
+/// What the source thread is told.
+struct SourceFlags {
+    /// Stop sending (the deadline, or a failure): send the end of stream.
+    stop: Arc<AtomicBool>,
+    /// Every thread is told to stop: do not wait for the readers either.
+    abort: Arc<AtomicBool>,
+}
+
 fn spawn_source(
     plan: &Plan,
-    stop: &Arc<AtomicBool>,
+    flags: SourceFlags,
     ready: Sender<usize>,
     tx: Sender<Wake>,
 ) -> Result<std::thread::JoinHandle<()>> {
     let (bus, site, source) = (plan.bus.clone(), plan.site.clone(), plan.source.clone());
     let (speed, block) = (plan.speed, plan.block_frames);
-    let stop = stop.clone();
     std::thread::Builder::new()
         .name("bwim-source".into())
         .spawn(move || {
             let mut on_ready = || {
                 let _ = ready.send(3);
             };
-            let r = match &source {
+            let sent = match &source {
                 Source::Replay(file) => {
-                    replay(&bus, &site, file, speed, block, &stop, &mut on_ready)
+                    replay(&bus, &site, file, speed, block, &flags, &mut on_ready)
                 }
                 Source::Sim { vehicles, seed, lead_in } => {
                     let o = SimOptions {
@@ -252,7 +266,7 @@ fn spawn_source(
                         speed,
                         block,
                     };
-                    sim(&bus, &site, &o, &stop, &mut on_ready)
+                    sim(&bus, &site, &o, &flags, &mut on_ready)
                 }
                 Source::Stream { .. } => {
                     Err(anyhow!("--source stream needs the multi-process pipeline"))
@@ -261,7 +275,14 @@ fn spawn_source(
                     Err(anyhow!("a replay of the raw log needs the multi-process pipeline"))
                 }
             };
+            let (r, src) = match sent {
+                Ok(src) => (Ok(()), src),
+                Err(e) => (Err(e), None),
+            };
             report(&tx, 3, r);
+            if let Some(src) = src {
+                linger(&src, &flags);
+            }
         })
         .context("starting the source thread")
 }
@@ -278,16 +299,17 @@ fn source_spec(name: &str, channels: usize, fs: f64) -> SourceSpec {
     }
 }
 
-/// Replays a native recording on raw (as `bwim-replay` does).
+/// Replays a native recording on raw (as `bwim-replay` does); gives back the source after its
+/// end of stream (`None` when terminated before).
 fn replay(
     bus: &BusConfig,
     site: &Site,
     file: &std::path::Path,
     speed: f64,
     block: Option<usize>,
-    stop: &AtomicBool,
+    flags: &SourceFlags,
     ready: &mut dyn FnMut(),
-) -> Result<()> {
+) -> Result<Option<RawSource<L>>> {
     let rec = bwim_recording::MappedRecording::open(file).with_context(|| {
         format!("opening recording {} (in-process: native .bwim only)", file.display())
     })?;
@@ -308,11 +330,11 @@ fn replay(
     let pacer = Pacer::new(0, rec.sample_rate_hz(), speed);
     let pace = (speed > 0.0).then_some(&pacer);
     for chunk in rec.samples().chunks(block * c) {
-        if stop.load(Ordering::SeqCst) {
+        if flags.stop.load(Ordering::SeqCst) {
             break;
         }
         if !src.pause(Duration::ZERO) {
-            return Ok(()); // terminated
+            return Ok(None); // terminated
         }
         src.send_copy(chunk, pace, None);
     }
@@ -325,7 +347,7 @@ fn replay(
             r.blocks + 1
         );
     }
-    Ok(())
+    Ok(Some(src))
 }
 
 /// What the simulated source streams.
@@ -338,14 +360,15 @@ struct SimOptions {
 }
 
 /// Streams simulated traffic on raw as `bwim-acquire sim` does: its options and defaults
-/// (noise, road, flow, lead-in), the same traffic and the same end of stream.
+/// (noise, road, flow, lead-in), the same traffic and the same end of stream; gives back the
+/// source as [`replay`] does.
 fn sim(
     bus: &BusConfig,
     site: &Site,
     o: &SimOptions,
-    stop: &AtomicBool,
+    flags: &SourceFlags,
     ready: &mut dyn FnMut(),
-) -> Result<()> {
+) -> Result<Option<RawSource<L>>> {
     use bwim_acquire::sim_source::{SimArgs, default_lead_in, sim_settings};
     use bwim_sim::traffic::{TrafficConfig, TrafficGenerator, VehicleSpec};
     #[derive(clap::Parser)]
@@ -391,7 +414,7 @@ fn sim(
     let pace = (speed > 0.0).then_some(&pacer);
     loop {
         if !src.pause(Duration::ZERO) {
-            return Ok(());
+            return Ok(None);
         }
         let done = src.next_sample();
         let frames = match total {
@@ -399,7 +422,7 @@ fn sim(
             Some(t) => (t - done).min(block),
             None => block,
         } as usize;
-        if stop.load(Ordering::SeqCst) {
+        if flags.stop.load(Ordering::SeqCst) {
             break;
         }
         src.send_with(frames, pace, None, |buf| {
@@ -407,5 +430,15 @@ fn sim(
         })?;
     }
     src.end_of_stream()?;
-    Ok(())
+    Ok(Some(src))
+}
+
+/// Keeps the source's ports after its end of stream until its readers (the filter thread,
+/// the monitor) are gone, as the source processes do ([`bwim_stages::linger`]): a thread that
+/// returned at once dropped its publisher, whose shared-memory segment went with it, and a
+/// reader that had not mapped it yet lost every block still queued ("lost chunk" in
+/// iceoryx2's log) and waited for ever; in 27 of 30 runs when only the filter read raw.
+/// Gives up when every thread is told to stop.
+fn linger(src: &RawSource<L>, flags: &SourceFlags) {
+    src.linger_unless(bwim_stages::linger::DEFAULT_LINGER, || flags.abort.load(Ordering::SeqCst));
 }

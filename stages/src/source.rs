@@ -311,6 +311,14 @@ impl<S: Service> RawSource<S> {
     /// Waits (after the end of stream) until no subscriber of raw remains, at most `max`
     /// ([`crate::linger`]).
     pub fn linger(&self, max: Duration) -> bool {
-        crate::linger::linger(&self.node, || self.channel.subscriber_count(), max)
+        self.linger_unless(max, || false)
+    }
+
+    /// [`RawSource::linger`] that also gives up as soon as `abort()` is true (a source thread
+    /// of an in-process pipeline whose other threads were told to stop: its readers may never
+    /// leave).
+    pub fn linger_unless(&self, max: Duration, abort: impl Fn() -> bool) -> bool {
+        let readers = || if abort() { 0 } else { self.channel.subscriber_count() };
+        crate::linger::linger(&self.node, readers, max) && !abort()
     }
 }
