@@ -82,6 +82,8 @@ fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
             "--noise",
             "0",
             "--no-two-trucks",
+            "--no-accel",
+            "--no-following",
             "--seeds",
             "1",
         ],
@@ -144,6 +146,8 @@ fn a_fit_at_the_speed_bound_gives_way_to_the_detection() {
             "--noise",
             "0",
             "--no-two-trucks",
+            "--no-accel",
+            "--no-following",
             "--seeds",
             "3",
         ],
@@ -158,5 +162,54 @@ fn a_fit_at_the_speed_bound_gives_way_to_the_detection() {
             let e = v["speed_err_pct"].as_f64().expect("speed error");
             assert!(e.abs() < 25.0, "seed {seed}: speed error {e:+.1} %");
         }
+    }
+}
+
+/// Issue 6's cases are in the matrix and in the JSON: six accelerations per truck at each
+/// acceleration speed, three gaps per following pair at each speed; every accelerating truck
+/// on the good road without noise is found, and its acceleration is scored against the truth.
+#[test]
+fn accelerating_and_following_trucks_are_scored() {
+    let report = eval_json(
+        "beyond",
+        &[
+            "--trucks",
+            "3-axle",
+            "--speeds",
+            "20",
+            "--roads",
+            "smooth",
+            "--loadings",
+            "lane1-centre",
+            "--noise",
+            "0",
+            "--no-two-trucks",
+            "--accel-speeds",
+            "20",
+            "--seeds",
+            "1",
+        ],
+    );
+    let b = &report["beyond"];
+    assert_eq!(b["accel_cases"], 6, "±0.5, ±1.0, ±1.5 m/s² at 20 m/s: {b}");
+    assert_eq!(b["following_cases"], 6, "two pairs × three gaps at 20 m/s: {b}");
+    assert_eq!(b["accel_found_pct"].as_f64(), Some(100.0), "{b}");
+    let a = report["accel_abs_err_p95"].as_f64().expect("acceleration error p95");
+    assert!(a.is_finite() && a <= 1.5 + 1e-9, "acceleration error p95 {a}");
+    for key in [
+        "group_axles_found_pct",
+        "accel_speed_abs_err_pct_p95",
+        "following_found_pct",
+        "lane_ok_pct",
+        "class_ok_pct",
+    ] {
+        assert!(report[key].is_number(), "{key} missing: {}", report[key]);
+    }
+    let cases = report["case_results"].as_array().expect("case_results");
+    let accel = cases.iter().filter(|c| c["scenario"]["kind"] == "accel").count();
+    assert_eq!(accel, 6);
+    for c in cases.iter().filter(|c| c["scenario"]["kind"] == "accel") {
+        let v = &c["vehicles"][0];
+        assert_eq!(v["accel_true_mps2"], c["scenario"]["accel_mps2"], "truth of {c}");
     }
 }

@@ -46,6 +46,16 @@ pub struct Args {
     /// Leave out the two-truck cases of Tables 6–7.
     #[arg(long)]
     pub no_two_trucks: bool,
+    /// Leave out the accelerating and braking trucks (±0.5, ±1.0, ±1.5 m/s²).
+    #[arg(long)]
+    pub no_accel: bool,
+    /// Entry speeds of the accelerating and braking trucks (m/s, comma-separated; default
+    /// 15,20,25, --quick 20). A truck braking to a stop on the bridge is a failed scenario.
+    #[arg(long, value_delimiter = ',')]
+    pub accel_speeds: Option<Vec<f64>>,
+    /// Leave out the trucks following in one lane (5, 10, 15 m gaps).
+    #[arg(long)]
+    pub no_following: bool,
 }
 
 /// Runs `bwim eval`.
@@ -81,6 +91,15 @@ pub fn run_cmd(args: &Args) -> Result<()> {
     }
     if args.no_two_trucks {
         matrix.two_trucks = false;
+    }
+    if let Some(v) = &args.accel_speeds {
+        matrix.accel_speeds_mps.clone_from(v);
+    }
+    if args.no_accel {
+        matrix.accels_mps2.clear();
+    }
+    if args.no_following {
+        matrix.following_gaps_m.clear();
     }
     let ctx = super::context(args.site.as_deref())?;
     let threads =

@@ -4,8 +4,12 @@
 //! 4 road surface conditions × 2 loading positions (centre of the roadway = the paper's loading
 //! position 1, centre of lane 1 = position 2) × noise 0/5/10 % × 10 seeds, plus the two-truck
 //! cases of Tables 6 (head-to-head 0/5/10 m, equal speeds) and 7 (2-axle at 20 m/s, 3-axle at
-//! 10–30 m/s), on the average road. A scenario is simulated once, clean; each noise level is
-//! then added to the same clean strains, so the noise levels compare like with like.
+//! 10–30 m/s), on the average road. Beyond the paper (its own limits: constant speed, one
+//! vehicle per lane on the bridge): trucks accelerating or braking at ±0.5, ±1.0, ±1.5 m/s²
+//! ([`Scenario::Accel`]) and two trucks following in one lane with a 5–15 m gap
+//! ([`Scenario::Following`]), on the good road. A scenario is simulated once, clean; each
+//! noise level is then added to the same clean strains, so the noise levels compare like with
+//! like.
 
 use bwim_sim::road::RoadClass;
 use bwim_sim::vehicle::TruckKind;
@@ -70,6 +74,35 @@ pub enum Scenario {
         /// Seed.
         seed: u64,
     },
+    /// One truck in the centre of lane 1 with a constant acceleration while on the bridge.
+    Accel {
+        /// Truck.
+        truck: TruckKind,
+        /// Speed when the front axle reaches the bridge (m/s).
+        speed_mps: f64,
+        /// Acceleration (m/s², negative = braking).
+        accel_mps2: f64,
+        /// Road surface.
+        road: RoadClass,
+        /// Seed.
+        seed: u64,
+    },
+    /// Two trucks in the centre of lane 1 at one speed, the follower's front axle `gap_m`
+    /// behind the leader's rear axle (one event: the gap is shorter than the bridge).
+    Following {
+        /// The truck ahead.
+        lead: TruckKind,
+        /// The truck behind.
+        follower: TruckKind,
+        /// Rear axle of the leader to front axle of the follower (m).
+        gap_m: f64,
+        /// Speed of both (m/s).
+        speed_mps: f64,
+        /// Road surface.
+        road: RoadClass,
+        /// Seed.
+        seed: u64,
+    },
 }
 
 impl Scenario {
@@ -78,7 +111,9 @@ impl Scenario {
         match self {
             Scenario::Single { seed, .. }
             | Scenario::Table6 { seed, .. }
-            | Scenario::Table7 { seed, .. } => *seed,
+            | Scenario::Table7 { seed, .. }
+            | Scenario::Accel { seed, .. }
+            | Scenario::Following { seed, .. } => *seed,
         }
     }
 
@@ -87,10 +122,20 @@ impl Scenario {
         match self {
             Scenario::Single { road, .. }
             | Scenario::Table6 { road, .. }
-            | Scenario::Table7 { road, .. } => *road,
+            | Scenario::Table7 { road, .. }
+            | Scenario::Accel { road, .. }
+            | Scenario::Following { road, .. } => *road,
         }
     }
+
+    /// A two-truck case of the paper (Tables 6–7).
+    pub fn is_paper_two_truck(&self) -> bool {
+        matches!(self, Scenario::Table6 { .. } | Scenario::Table7 { .. })
+    }
 }
+
+/// Road of the accelerating and following cases: the issue's "good or better".
+pub const BEYOND_ROAD: RoadClass = RoadClass::Good;
 
 /// The matrix to evaluate.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -109,7 +154,21 @@ pub struct Matrix {
     pub seeds: Vec<u64>,
     /// Run the two-truck cases of Tables 6 and 7.
     pub two_trucks: bool,
+    /// Accelerations of the accelerating/braking cases (m/s²; empty: none), every truck.
+    pub accels_mps2: Vec<f64>,
+    /// Entry speeds of the accelerating/braking cases (m/s).
+    pub accel_speeds_mps: Vec<f64>,
+    /// Gaps of the following-truck cases (m; empty: none), at the matrix's speeds.
+    pub following_gaps_m: Vec<f64>,
 }
+
+/// The accelerations of issue 6's cases (m/s²).
+const ACCELS: [f64; 6] = [-1.5, -1.0, -0.5, 0.5, 1.0, 1.5];
+/// The gaps of issue 6's following trucks (m).
+const GAPS: [f64; 3] = [5.0, 10.0, 15.0];
+/// The truck pairs of the following cases (leader, follower).
+const FOLLOWING: [(TruckKind, TruckKind); 2] =
+    [(TruckKind::ThreeAxle, TruckKind::TwoAxle), (TruckKind::FiveAxle, TruckKind::ThreeAxle)];
 
 impl Matrix {
     /// The paper's whole matrix.
@@ -122,6 +181,10 @@ impl Matrix {
             noise_pct: vec![0.0, 5.0, 10.0],
             seeds: (1..=10).collect(),
             two_trucks: true,
+            accels_mps2: ACCELS.to_vec(),
+            // Braking at 1.5 m/s² from 15 m/s still leaves the 20 m bridge at 10 m/s.
+            accel_speeds_mps: vec![15.0, 20.0, 25.0],
+            following_gaps_m: GAPS.to_vec(),
         }
     }
 
@@ -136,6 +199,9 @@ impl Matrix {
             noise_pct: vec![0.0, 10.0],
             seeds: vec![1],
             two_trucks: true,
+            accels_mps2: ACCELS.to_vec(),
+            accel_speeds_mps: vec![20.0],
+            following_gaps_m: GAPS.to_vec(),
         }
     }
 
@@ -170,6 +236,29 @@ impl Matrix {
                         road: RoadClass::Average,
                         seed,
                     });
+                }
+            }
+            for &truck in &self.trucks {
+                for &speed_mps in &self.accel_speeds_mps {
+                    for &accel_mps2 in &self.accels_mps2 {
+                        let road = BEYOND_ROAD;
+                        out.push(Scenario::Accel { truck, speed_mps, accel_mps2, road, seed });
+                    }
+                }
+            }
+            for (lead, follower) in FOLLOWING {
+                for &gap_m in &self.following_gaps_m {
+                    for &speed_mps in &self.speeds_mps {
+                        let road = BEYOND_ROAD;
+                        out.push(Scenario::Following {
+                            lead,
+                            follower,
+                            gap_m,
+                            speed_mps,
+                            road,
+                            seed,
+                        });
+                    }
                 }
             }
         }

@@ -7,6 +7,7 @@
 //! [`report`] prints them in the layout of the paper's tables, with the paper's figures
 //! ([`paper`]) beside ours.
 
+pub mod beyond;
 pub mod cases;
 pub mod paper;
 pub mod report;
@@ -38,6 +39,12 @@ pub struct EvalReport {
     pub single_by_road: BTreeMap<String, Summary>,
     /// The two-truck cases (Tables 6 and 7).
     pub two_trucks: Summary,
+    /// The accelerating and braking trucks.
+    pub accel: Summary,
+    /// The trucks following in one lane.
+    pub following: Summary,
+    /// Issue 6's figures (groups, speed that changes, following trucks, lane, class).
+    pub beyond: beyond::Beyond,
     /// Every case.
     pub cases: Vec<CaseResult>,
     /// Scenarios that could not be run, with the reason.
@@ -103,14 +110,17 @@ fn summarise(matrix: Matrix, cases: Vec<CaseResult>, failures: Vec<String>) -> E
     let sum = |m: BTreeMap<String, Vec<&CaseResult>>| {
         m.into_iter().map(|(k, v)| (k, Summary::of(v))).collect::<BTreeMap<_, _>>()
     };
+    let single_summary = Summary::of(single.iter().copied());
+    let of_kind = |f: fn(&Scenario) -> bool| Summary::of(cases.iter().filter(|c| f(&c.scenario)));
     EvalReport {
-        single: Summary::of(single.iter().copied()),
+        beyond: beyond::Beyond::of(&cases, &single_summary),
+        accel: of_kind(|s| matches!(s, Scenario::Accel { .. })),
+        following: of_kind(|s| matches!(s, Scenario::Following { .. })),
+        single: single_summary,
         single_by_noise: sum(by_noise),
         single_by_truck: sum(by_truck),
         single_by_road: sum(by_road),
-        two_trucks: Summary::of(
-            cases.iter().filter(|c| !matches!(c.scenario, Scenario::Single { .. })),
-        ),
+        two_trucks: of_kind(Scenario::is_paper_two_truck),
         matrix,
         cases,
         failures,

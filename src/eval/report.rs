@@ -8,6 +8,7 @@ use bwim_sim::vehicle::TruckKind;
 use serde_json::{Value, json};
 
 use crate::eval::EvalReport;
+use crate::eval::beyond::Beyond;
 use crate::eval::cases::{Loading, Scenario};
 use crate::eval::paper;
 use crate::eval::score::{CaseResult, VehicleScore};
@@ -201,6 +202,38 @@ fn summary_block(out: &mut String, title: &str, s: &Summary) {
     }
 }
 
+fn beyond_block(out: &mut String, b: &Beyond) {
+    let m = |v: Option<f64>, unit: &str| v.map_or("-".to_string(), |v| format!("{v:.3} {unit}"));
+    let _ = writeln!(out, "\nBeyond the paper (issue 6):");
+    let _ = writeln!(
+        out,
+        "  axle groups resolved      {:>6.1} % of {} trucks with a group (road good or better, noise ≤ {} %); spacing inside groups p95|e| {}",
+        b.group_axles_found_pct,
+        b.group_vehicles,
+        crate::eval::beyond::GROUP_MAX_NOISE_PCT,
+        m(b.group_spacing_abs_err_m_p95, "m")
+    );
+    let _ = writeln!(
+        out,
+        "  speed that changes        {} cases, found {:.1} %; entry speed p95|e| {}, acceleration p95|e| {}, spacing p95|e| {}",
+        b.accel_cases,
+        b.accel_found_pct,
+        m(b.accel_speed_abs_err_pct_p95, "%"),
+        m(b.accel_abs_err_p95, "m/s²"),
+        m(b.accel_spacing_abs_err_pct_p95, "%")
+    );
+    let _ = writeln!(
+        out,
+        "  following trucks          {:>6.1} % of {} cases with both found and weighed",
+        b.following_found_pct, b.following_cases
+    );
+    let _ = writeln!(
+        out,
+        "  lane right {:.1} %, class right {:.1} % (single-truck cases)",
+        b.lane_ok_pct, b.class_ok_pct
+    );
+}
+
 /// The whole text report.
 pub fn text(r: &EvalReport) -> String {
     let mut out = String::new();
@@ -225,6 +258,15 @@ pub fn text(r: &EvalReport) -> String {
     if r.matrix.two_trucks {
         summary_block(&mut out, "Two-truck cases (Tables 6–7, all noise levels)", &r.two_trucks);
     }
+    if r.accel.cases > 0 {
+        let t = "Accelerating and braking trucks (entry speed scored; all noise levels)";
+        summary_block(&mut out, t, &r.accel);
+    }
+    if r.following.cases > 0 {
+        let t = "Two trucks following in one lane, 5–15 m apart (all noise levels)";
+        summary_block(&mut out, t, &r.following);
+    }
+    beyond_block(&mut out, &r.beyond);
     if !r.failures.is_empty() {
         let _ = writeln!(out, "\n{} scenario(s) could not be run:", r.failures.len());
         for f in &r.failures {
@@ -253,6 +295,14 @@ pub fn json(r: &EvalReport) -> Value {
         "gvw_class": s.classes.gvw.class,
         "gvw_class_by_noise": r.single_by_noise.iter().map(|(k, v)| (k.clone(), json!(v.classes.gvw.class))).collect::<serde_json::Map<_, _>>(),
         "cases": r.cases.len(),
+        "group_axles_found_pct": r.beyond.group_axles_found_pct,
+        "group_spacing_abs_err_m_p95": r.beyond.group_spacing_abs_err_m_p95,
+        "accel_speed_abs_err_pct_p95": r.beyond.accel_speed_abs_err_pct_p95,
+        "accel_abs_err_p95": r.beyond.accel_abs_err_p95,
+        "following_found_pct": r.beyond.following_found_pct,
+        "beyond": r.beyond,
+        "accel_summary": r.accel,
+        "following_summary": r.following,
         "two_trucks": {
             "speed_abs_err_pct_p95": r.two_trucks.speed.p95_abs_pct,
             "spacing_abs_err_pct_p95": r.two_trucks.spacing.p95_abs_pct,

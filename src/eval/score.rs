@@ -88,6 +88,15 @@ pub struct VehicleScore {
     pub class_true: u32,
     /// Class code of the record.
     pub class_code: Option<u32>,
+    /// True acceleration (m/s²).
+    pub accel_true_mps2: f64,
+    /// Identified acceleration (m/s²).
+    pub accel_mps2: Option<f64>,
+    /// True number of axles, every axle of a group counted.
+    pub axles_true: usize,
+    /// |identified − true| spacing (m) of each pair of axles inside one true group, when the
+    /// record has every axle (groups resolved).
+    pub group_spacing_abs_err_m: Vec<f64>,
 }
 
 impl VehicleScore {
@@ -104,6 +113,16 @@ impl VehicleScore {
     /// The class was read right.
     pub fn class_ok(&self) -> bool {
         self.class_code == Some(self.class_true)
+    }
+
+    /// The record has every axle, groups resolved into their axles.
+    pub fn every_axle_found(&self) -> bool {
+        self.axle_count == Some(self.axles_true)
+    }
+
+    /// The true vehicle has an axle group (axles closer than the truth's group threshold).
+    pub fn has_group(&self) -> bool {
+        self.axle_count_true < self.axles_true
     }
 }
 
@@ -142,14 +161,17 @@ fn spec(id: u64, truck: TruckKind, lane: u32, y: f64, speed: f64, entry: f64) ->
     }
 }
 
+/// The lateral position of the centre of `ctx`'s lane `id` (m).
+fn lane_y(ctx: &Context, id: u32) -> anyhow::Result<f64> {
+    ctx.site
+        .lane(id)
+        .map(|l| l.centre_y_m)
+        .ok_or_else(|| anyhow::anyhow!("the site has no lane {id}"))
+}
+
 /// The simulator's scenario for one of ours.
 fn vehicles(ctx: &Context, scenario: &Scenario) -> anyhow::Result<Vec<VehicleSpec>> {
-    let lane_y = |id: u32| {
-        ctx.site
-            .lane(id)
-            .map(|l| l.centre_y_m)
-            .ok_or_else(|| anyhow::anyhow!("the site has no lane {id}"))
-    };
+    let lane_y = |id: u32| lane_y(ctx, id);
     Ok(match *scenario {
         Scenario::Single { truck, speed_mps, loading, .. } => {
             let y = match loading {
@@ -169,6 +191,24 @@ fn vehicles(ctx: &Context, scenario: &Scenario) -> anyhow::Result<Vec<VehicleSpe
             spec(1, TruckKind::TwoAxle, 1, lane_y(1)?, speed_2axle_mps, FIRST_ENTRY_S),
             spec(2, TruckKind::ThreeAxle, 2, lane_y(2)?, speed_3axle_mps, FIRST_ENTRY_S),
         ],
+        Scenario::Accel { truck, speed_mps, accel_mps2, .. } => {
+            let mut s = spec(1, truck, 1, lane_y(1)?, speed_mps, FIRST_ENTRY_S);
+            s.accel_mps2 = accel_mps2;
+            let off = ctx.bridge.length_m() + truck.model().length_m();
+            if s.time_at_m(off).is_none() {
+                anyhow::bail!(
+                    "at {accel_mps2} m/s² from {speed_mps} m/s the truck stops on the bridge"
+                );
+            }
+            vec![s]
+        }
+        Scenario::Following { lead, follower, gap_m, speed_mps, .. } => {
+            let lag = (lead.model().length_m() + gap_m) / speed_mps;
+            vec![
+                spec(1, lead, 1, lane_y(1)?, speed_mps, FIRST_ENTRY_S),
+                spec(2, follower, 1, lane_y(1)?, speed_mps, FIRST_ENTRY_S + lag),
+            ]
+        }
     })
 }
 
@@ -179,6 +219,14 @@ pub fn run_scenario(
     noise_levels: &[f64],
 ) -> anyhow::Result<Vec<CaseResult>> {
     let specs = vehicles(ctx, scenario)?;
+    // The passage: first front axle at the entrance to the last rear axle at the exit.
+    let length = ctx.bridge.length_m();
+    let (mut a, mut b) = (f64::INFINITY, 0.0_f64);
+    for v in &specs {
+        a = a.min(v.entry_time_s);
+        let out = v.time_at_m(length + v.truck.model().length_m());
+        b = b.max(out.ok_or_else(|| anyhow::anyhow!("vehicle {} never leaves the bridge", v.id))?);
+    }
     let settings =
         SimSettings { road: scenario.road(), seed: scenario.seed(), ..SimSettings::default() };
     let run =
@@ -186,14 +234,6 @@ pub fn run_scenario(
             .map_err(|e| anyhow::anyhow!("simulating {scenario:?}: {e}"))?;
     let channels = run.channel_names.len();
     let frames = run.frames();
-    // The passage: first front axle at the entrance to the last rear axle at the exit.
-    let length = ctx.bridge.length_m();
-    let (mut a, mut b) = (f64::INFINITY, 0.0_f64);
-    for v in &run.truth.vehicles {
-        a = a.min(v.entry_time_s);
-        let rear = v.axle_offsets_m.last().copied().unwrap_or(0.0);
-        b = b.max(v.entry_time_s + (length + rear) / v.speed_mps);
-    }
     let a = ((a * run.fs).floor().max(0.0) as usize).min(frames);
     let b = ((b * run.fs).ceil() as usize + 1).clamp(a, frames);
     let rms = passage_rms(&run.samples[a * channels..b * channels], channels);
@@ -272,6 +312,10 @@ pub fn score(
             class_true: classes
                 .map_or(0, |c| class_code(c, &t.spacings_m, &t.axle_loads_kn, t.gvw_kn)),
             class_code: None,
+            accel_true_mps2: t.accel_mps2,
+            accel_mps2: None,
+            axles_true: t.axle_offsets_m.len(),
+            group_spacing_abs_err_m: Vec::new(),
         };
         if let Some((i, _)) = best {
             used[i] = true;
@@ -285,6 +329,15 @@ pub fn score(
             s.gvw_err_pct = Some(pct(r.gvw_kn, t.gvw_kn));
             s.flags = r.flags.clone();
             s.class_code = Some(r.class_code);
+            s.accel_mps2 = Some(r.accel_mps2);
+            if r.axle_count == t.axle_offsets_m.len() {
+                let in_group =
+                    |k: usize| t.axle_groups.iter().any(|g| g.contains(&k) && g.contains(&(k + 1)));
+                s.group_spacing_abs_err_m = (0..t.spacings_m.len())
+                    .filter(|&k| in_group(k))
+                    .filter_map(|k| Some((r.spacings_m.get(k)? - t.spacings_m[k]).abs()))
+                    .collect();
+            }
             if r.axle_count == groups.len() {
                 s.spacing_err_pct =
                     r.spacings_m.iter().zip(&spacings_true).map(|(a, b)| pct(*a, *b)).collect();
