@@ -60,6 +60,15 @@ fn run(scenario: &Scenario, spoil: impl Fn(&mut [f32], usize, f64)) -> Vec<Vehic
     records_per_event(&site, &sim.samples).concat()
 }
 
+/// Simulates `scenario` on the built-in site and runs the pipeline on the site as `change`
+/// leaves it; every record.
+fn run_on(scenario: &Scenario, change: impl Fn(&mut Site)) -> Vec<VehicleRecord> {
+    let mut site = site();
+    let sim = simulate(&site, scenario);
+    change(&mut site);
+    records_per_event(&site, &sim.samples).concat()
+}
+
 fn has(r: &VehicleRecord, check: &str) -> bool {
     r.flags.iter().any(|f| f.split(':').next() == Some(check))
 }
@@ -181,25 +190,43 @@ fn a_stop_longer_than_the_longest_event_is_truncated_and_the_departure_flagged()
     }
 }
 
-/// Two trucks in one lane, 5 m from the leader's rear to the follower's front (one event on a
-/// 20 m bridge): every axle and the total weight are there, and a single record for both is
-/// flagged (no class has that axle pattern). Splitting them is issue 6's.
+/// Two HS20 trucks in one lane, 5 m from the leader's rear to the follower's front (one event
+/// on a 20 m bridge): identification reads one vehicle of six axles, which no class matches;
+/// it is split into the two trucks (`classify.split_unclassified`), each with its three axles,
+/// its class and the total weight shared, the follower entering when it did and flagged
+/// `split`. With the
+/// split off, the one record keeps every axle and the total weight and is flagged
+/// `unclassified`.
 #[test]
-fn two_trucks_closer_than_the_bridge_keep_every_axle_and_are_flagged() {
+fn two_trucks_closer_than_the_bridge_are_split_into_two() {
     let mut scenario = truck(15.0);
     let mut follower = scenario.vehicles[0].clone();
     follower.id = 2;
     follower.entry_time_s += (follower.truck.model().length_m() + 5.0) / 15.0;
+    let follower_entry = follower.entry_time_s;
     scenario.vehicles.push(follower);
     let records = run(&scenario, |_, _, _| {});
-    assert!(!records.is_empty());
-    let axles: usize = records.iter().map(|r| r.axle_count).sum();
-    let gvw: f64 = records.iter().map(|r| r.gvw_kn).sum();
-    assert_eq!(axles, 6, "{records:?}");
-    assert!((gvw - 2.0 * 320.2).abs() < 0.05 * 640.4, "total GVW {gvw}");
-    if records.len() == 1 {
-        assert!(has(&records[0], "unclassified"), "{:?}", records[0].flags);
+    assert_eq!(records.len(), 2, "{records:?}");
+    for r in &records {
+        assert_eq!(r.axle_count, 3, "{r:?}");
+        // Moses weighs the same six axles split or not: the total is close, the share between
+        // the trucks less so (measured −8 % and +11 %: the leader's rear and the follower's
+        // front axle trade weight).
+        assert!((r.gvw_kn - 320.2).abs() < 0.15 * 320.2, "GVW {}", r.gvw_kn);
+        assert_ne!(r.class_code, 0, "{r:?}");
+        assert!(!has(r, "unclassified"), "{:?}", r.flags);
     }
+    let gvw: f64 = records.iter().map(|r| r.gvw_kn).sum();
+    assert!((gvw - 640.4).abs() < 0.05 * 640.4, "total GVW {gvw}");
+    assert!(has(&records[1], "split"), "{:?}", records[1].flags);
+    let entry = records[1].entry_time_s;
+    assert!((entry - follower_entry).abs() < 0.05, "follower entry {entry} for {follower_entry}");
+
+    let unsplit = run_on(&scenario, |s| s.classify.split_unclassified = false);
+    assert_eq!(unsplit.len(), 1, "{unsplit:?}");
+    assert_eq!(unsplit[0].axle_count, 6, "{unsplit:?}");
+    assert!((unsplit[0].gvw_kn - 640.4).abs() < 0.05 * 640.4, "total GVW {}", unsplit[0].gvw_kn);
+    assert!(has(&unsplit[0], "unclassified"), "{:?}", unsplit[0].flags);
 }
 
 /// A 5-axle truck and an HS20 following it in lane 2 as closely as traffic does (the HS20

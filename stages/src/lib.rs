@@ -34,6 +34,7 @@ pub mod record;
 pub mod silence;
 pub mod sinks;
 pub mod source;
+pub mod split;
 pub mod weigh_stage;
 
 pub use error::StageError;

@@ -19,11 +19,12 @@ use bwim_classify::VehicleAxles as ClassAxles;
 use bwim_filter::{Event, FilterError, Lowpass};
 use bwim_identify::{Identifier, VehicleAxles, Window as IdWindow};
 use bwim_site::Site;
-use bwim_weigh::{WeighFlag, Weigher, Window as WeighWindow};
+use bwim_weigh::{WeighFlag, WeighResult, Weigher, Window as WeighWindow};
 
 use crate::convert::{self, is_vehicle, weigh_axles};
 use crate::event_window::{EventView, event_header, lowpass_for, wire_values};
 use crate::record::VehicleRecord;
+use crate::split;
 
 /// Why a stage could not be built or an event could not be processed.
 #[derive(Debug, thiserror::Error)]
@@ -149,12 +150,17 @@ const EVENT_FLAG_TEXT: [(u32, &str); 8] = [
 pub struct WeighStep {
     weigher: Weigher,
     classes: Option<ClassTable>,
+    split_unclassified: bool,
 }
 
 impl WeighStep {
     /// Prepares the weighing of `site` and its class table (`site.classify`).
     pub fn new(site: &Site) -> Result<Self, PipelineError> {
-        Ok(WeighStep { weigher: Weigher::from_site(site)?, classes: class_table(site)? })
+        Ok(WeighStep {
+            weigher: Weigher::from_site(site)?,
+            classes: class_table(site)?,
+            split_unclassified: site.classify.split_unclassified,
+        })
     }
 
     /// The class code of a weighed vehicle (0: unclassified, or no table), and a flag when
@@ -162,6 +168,47 @@ impl WeighStep {
     fn classify(&self, spacings: &[f64], weights: &[f64], gvw: f64, groups: bool) -> (u32, bool) {
         let Some(t) = &self.classes else { return (0, false) };
         (class_code(t, spacings, weights, gvw), groups)
+    }
+
+    /// Splits the vehicles that are two read as one ([`crate::split`]); gives the vehicles,
+    /// their weights and, for each part of a split, (axles before the split, spacing cut in
+    /// m). `axles` then holds the parts in place of each split vehicle, by vehicle index.
+    #[allow(clippy::type_complexity)]
+    fn split(
+        &self,
+        axles: &mut Vec<AxlesRecord>,
+        vehicles: Vec<AxlesRecord>,
+        weights: Vec<WeighResult>,
+    ) -> (Vec<AxlesRecord>, Vec<WeighResult>, Vec<Option<(usize, f64)>>) {
+        let n = vehicles.len();
+        let Some(table) = self.classes.as_ref().filter(|_| self.split_unclassified) else {
+            return (vehicles, weights, vec![None; n]);
+        };
+        let mut next = axles.iter().map(|a| a.vehicle_index).max().map_or(0, |i| i + 1);
+        let (mut out_v, mut out_w, mut cuts) = (Vec::new(), Vec::new(), Vec::new());
+        for (a, w) in vehicles.into_iter().zip(weights) {
+            let spacings: Vec<f64> = a.spacings().collect();
+            let parts = split::split_point(table, &spacings, &w.axle_weights_kn)
+                .and_then(|k| Some((k, split::split_axles(&a, k, next)?)));
+            let Some((k, [first, second])) = parts else {
+                out_v.push(a);
+                out_w.push(w);
+                cuts.push(None);
+                continue;
+            };
+            next += 1;
+            let cut = Some((a.axle_count as usize, spacings[k - 1]));
+            let [w1, w2] = split::split_weights(&w, k);
+            if let Some(slot) = axles.iter_mut().find(|x| x.vehicle_index == a.vehicle_index) {
+                *slot = first;
+            }
+            axles.push(second);
+            out_v.extend([first, second]);
+            out_w.extend([w1, w2]);
+            cuts.extend([cut, cut]);
+        }
+        axles.sort_by_key(|x| x.vehicle_index);
+        (out_v, out_w, cuts)
     }
 
     /// Low-passes the window of `view` with its header's cut-off and order (zero-phase), as
@@ -180,13 +227,16 @@ impl WeighStep {
     }
 
     /// Weighs the vehicles of `axles` (one event's records, in order) together on `event`.
-    /// No vehicle in `axles`: `Ok(vec![])`.
+    /// No vehicle in `axles`: `Ok(vec![])`. A vehicle that is two read as one
+    /// (`classify.split_unclassified`, [`crate::split`]) is replaced in `axles` by its two
+    /// parts, the second with a vehicle index after the event's last; each record has the
+    /// axles record of its vehicle index.
     pub fn weigh(
         &self,
         event: &PreparedEvent,
-        axles: &[AxlesRecord],
+        axles: &mut Vec<AxlesRecord>,
     ) -> Result<Vec<VehicleRecord>, String> {
-        let vehicles: Vec<&AxlesRecord> = axles.iter().filter(|a| is_vehicle(a)).collect();
+        let vehicles: Vec<AxlesRecord> = axles.iter().filter(|a| is_vehicle(a)).copied().collect();
         if vehicles.is_empty() {
             return Ok(Vec::new());
         }
@@ -200,6 +250,7 @@ impl WeighStep {
             Ok(self.weigher.weigh(&w, &input, None)?)
         })()
         .map_err(|e| e.to_string())?;
+        let (vehicles, weights, split) = self.split(axles, vehicles, weights);
         let flags_event: Vec<String> = EVENT_FLAG_TEXT
             .iter()
             .filter(|(bit, _)| h.flags & bit != 0)
@@ -208,9 +259,16 @@ impl WeighStep {
         Ok(vehicles
             .iter()
             .zip(weights)
-            .map(|(a, w)| {
+            .zip(split)
+            .map(|((a, w), cut)| {
                 let mut flags = flags_event.clone();
                 flags.extend(w.flags.iter().map(flag_text));
+                if let Some((n, spacing)) = cut {
+                    flags.push(format!(
+                        "split: read as one vehicle of {n} axles that no class matches, split at \
+                         the {spacing:.2} m spacing into two classified vehicles"
+                    ));
+                }
                 if a.flags & axle_flags::SPEED_UNCERTAIN != 0 {
                     flags.push(format!(
                         "speed_at_bound: {:.2} m/s is at identify.min_speed_mps or max_speed_mps",
@@ -315,9 +373,9 @@ impl EventStages {
                 return outcome;
             }
         };
-        let (axles, id_error) = self.identify.axles(&view);
+        let (mut axles, id_error) = self.identify.axles(&view);
         let prepared = self.weigh.prepare(&view);
-        match self.weigh.weigh(&prepared, &axles) {
+        match self.weigh.weigh(&prepared, &mut axles) {
             Ok(records) if records.is_empty() => {
                 outcome.error = Some(match id_error {
                     Some(e) => e.to_string(),

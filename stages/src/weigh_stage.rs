@@ -254,7 +254,7 @@ impl WeighState {
             return;
         }
         axles.sort_by_key(|a| a.vehicle_index);
-        match self.step.weigh(&event, &axles) {
+        match self.step.weigh(&event, &mut axles) {
             Ok(records) if !records.is_empty() => {
                 self.emit(&event.header, &axles, records, t_in, out);
                 return;
