@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::eval::cases::Scenario;
 use crate::eval::score::CaseResult;
-use crate::eval::summary::{ErrSummary, Summary};
+use crate::eval::summary::{ErrSummary, Summary, share};
 
 /// Highest noise of the group figures (%).
 pub const GROUP_MAX_NOISE_PCT: f64 = 5.0;
@@ -56,10 +56,6 @@ pub struct Beyond {
 
 fn p95(v: &[f64]) -> Option<f64> {
     (!v.is_empty()).then(|| ErrSummary::of(v).p95_abs_pct)
-}
-
-fn pct(k: usize, n: usize) -> f64 {
-    if n == 0 { 0.0 } else { 100.0 * k as f64 / n as f64 }
 }
 
 impl Beyond {
@@ -110,13 +106,13 @@ impl Beyond {
                 _ => {}
             }
         }
-        b.group_axles_found_pct = pct(found, b.group_vehicles);
+        b.group_axles_found_pct = share(found, b.group_vehicles);
         b.group_spacing_abs_err_m_p95 = p95(&spacing);
-        b.accel_found_pct = pct(accel_found, accel_n);
+        b.accel_found_pct = share(accel_found, accel_n);
         b.accel_speed_abs_err_pct_p95 = p95(&speed);
         b.accel_abs_err_p95 = p95(&accel);
         b.accel_spacing_abs_err_pct_p95 = p95(&accel_spacing);
-        b.following_found_pct = pct(following_ok, b.following_cases);
+        b.following_found_pct = share(following_ok, b.following_cases);
         b
     }
 }

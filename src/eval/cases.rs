@@ -182,7 +182,8 @@ impl Matrix {
             seeds: (1..=10).collect(),
             two_trucks: true,
             accels_mps2: ACCELS.to_vec(),
-            // Braking at 1.5 m/s² from 15 m/s still leaves the 20 m bridge at 10 m/s.
+            // Braking at 1.5 m/s² from 15 m/s, the 5-axle truck's rear axle leaves the 20 m bridge
+            // at 11.6 m/s.
             accel_speeds_mps: vec![15.0, 20.0, 25.0],
             following_gaps_m: GAPS.to_vec(),
         }

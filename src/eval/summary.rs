@@ -103,7 +103,7 @@ pub struct Classes {
 }
 
 /// `k` of `n` in %, 0 when `n` is 0.
-fn share(k: usize, n: usize) -> f64 {
+pub(crate) fn share(k: usize, n: usize) -> f64 {
     if n == 0 { 0.0 } else { 100.0 * k as f64 / n as f64 }
 }
 
@@ -174,7 +174,7 @@ impl Summary {
                 }
             }
         }
-        let pct = |k: usize| if n_veh == 0 { 0.0 } else { 100.0 * k as f64 / n_veh as f64 };
+        let pct = |k: usize| share(k, n_veh);
         Summary {
             cases: n_cases,
             vehicles: n_veh,

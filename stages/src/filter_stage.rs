@@ -451,7 +451,13 @@ where
     ready();
     if let Some(end) = ended_at {
         state.end_without_input(end, &output);
-        linger_serving(&node, || ev.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
+        linger_serving(
+            &node,
+            || ev.subscriber_count(),
+            || output.serve_history(),
+            || false,
+            DEFAULT_LINGER,
+        );
         let mut report = state.report.clone();
         report.exit = Some(StageExit::Stopped);
         return Ok(report);
@@ -473,7 +479,13 @@ where
         run_stage(&mut [&mut inlet], settings)?
     };
     if state.report.end_of_stream {
-        linger_serving(&node, || ev.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
+        linger_serving(
+            &node,
+            || ev.subscriber_count(),
+            || output.serve_history(),
+            || false,
+            DEFAULT_LINGER,
+        );
     }
     let mut report = state.report.clone();
     report.exit = Some(exit);

@@ -284,7 +284,13 @@ where
     };
     let state = state.into_inner();
     if state.report.end_of_stream {
-        linger_serving(&node, || ax.subscriber_count(), || output.serve_history(), DEFAULT_LINGER);
+        linger_serving(
+            &node,
+            || ax.subscriber_count(),
+            || output.serve_history(),
+            || false,
+            DEFAULT_LINGER,
+        );
     }
     let mut report = state.report.clone();
     report.exit = Some(exit);

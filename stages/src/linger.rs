@@ -21,21 +21,26 @@ pub const DEFAULT_LINGER: Duration = Duration::from_secs(3600);
 /// Waits until `subscribers()` is 0, `max` has passed or a termination was requested.
 /// Returns whether the readers were gone.
 pub fn linger<S: Service>(node: &Node<S>, subscribers: impl Fn() -> usize, max: Duration) -> bool {
-    linger_serving(node, subscribers, || {}, max)
+    linger_serving(node, subscribers, || {}, || false, max)
 }
 
-/// [`linger`], calling `serve` every 100 ms: a reader restarted after a crash then gets the
-/// service's history (iceoryx2 delivers it on the publisher's `update_connections`, which
-/// `serve` calls, then notifies).
+/// [`linger`], calling `serve` every 100 ms (a reader restarted after a crash then gets the
+/// service's history: iceoryx2 delivers it on the publisher's `update_connections`, which
+/// `serve` calls, then notifies), and giving up as soon as `abort()` is true (a thread of an
+/// in-process pipeline whose other threads were told to stop: its readers may never leave).
 pub fn linger_serving<S: Service>(
     node: &Node<S>,
     subscribers: impl Fn() -> usize,
     serve: impl Fn(),
+    abort: impl Fn() -> bool,
     max: Duration,
 ) -> bool {
     let start = std::time::Instant::now();
     let mut served = start;
     loop {
+        if abort() {
+            return false;
+        }
         if subscribers() == 0 {
             return true;
         }

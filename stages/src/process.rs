@@ -146,6 +146,15 @@ const EVENT_FLAG_TEXT: [(u32, &str); 8] = [
     ),
 ];
 
+/// Where a vehicle read as two was cut ([`crate::split`]).
+#[derive(Debug, Clone, Copy)]
+struct Cut {
+    /// Axles of the vehicle before the cut.
+    axles: usize,
+    /// The spacing cut (m).
+    spacing_m: f64,
+}
+
 /// The weigh stage's work.
 pub struct WeighStep {
     weigher: Weigher,
@@ -170,45 +179,40 @@ impl WeighStep {
         (class_code(t, spacings, weights, gvw), groups)
     }
 
-    /// Splits the vehicles that are two read as one ([`crate::split`]); gives the vehicles,
-    /// their weights and, for each part of a split, (axles before the split, spacing cut in
-    /// m). `axles` then holds the parts in place of each split vehicle, by vehicle index.
-    #[allow(clippy::type_complexity)]
+    /// Splits the vehicles that are two read as one ([`crate::split`]): each vehicle with its
+    /// weights and, for a part of a split, the cut ([`Cut`]). `axles` then holds the parts in
+    /// place of each split vehicle, by vehicle index.
     fn split(
         &self,
         axles: &mut Vec<AxlesRecord>,
         vehicles: Vec<AxlesRecord>,
         weights: Vec<WeighResult>,
-    ) -> (Vec<AxlesRecord>, Vec<WeighResult>, Vec<Option<(usize, f64)>>) {
-        let n = vehicles.len();
+    ) -> Vec<(AxlesRecord, WeighResult, Option<Cut>)> {
+        let whole = vehicles.into_iter().zip(weights);
         let Some(table) = self.classes.as_ref().filter(|_| self.split_unclassified) else {
-            return (vehicles, weights, vec![None; n]);
+            return whole.map(|(a, w)| (a, w, None)).collect();
         };
         let mut next = axles.iter().map(|a| a.vehicle_index).max().map_or(0, |i| i + 1);
-        let (mut out_v, mut out_w, mut cuts) = (Vec::new(), Vec::new(), Vec::new());
-        for (a, w) in vehicles.into_iter().zip(weights) {
+        let mut out = Vec::new();
+        for (a, w) in whole {
             let spacings: Vec<f64> = a.spacings().collect();
             let parts = split::split_point(table, &spacings, &w.axle_weights_kn)
                 .and_then(|k| Some((k, split::split_axles(&a, k, next)?)));
             let Some((k, [first, second])) = parts else {
-                out_v.push(a);
-                out_w.push(w);
-                cuts.push(None);
+                out.push((a, w, None));
                 continue;
             };
             next += 1;
-            let cut = Some((a.axle_count as usize, spacings[k - 1]));
+            let cut = Cut { axles: a.axle_count as usize, spacing_m: spacings[k - 1] };
             let [w1, w2] = split::split_weights(&w, k);
             if let Some(slot) = axles.iter_mut().find(|x| x.vehicle_index == a.vehicle_index) {
                 *slot = first;
             }
             axles.push(second);
-            out_v.extend([first, second]);
-            out_w.extend([w1, w2]);
-            cuts.extend([cut, cut]);
+            out.extend([(first, w1, Some(cut)), (second, w2, Some(cut))]);
         }
         axles.sort_by_key(|x| x.vehicle_index);
-        (out_v, out_w, cuts)
+        out
     }
 
     /// Low-passes the window of `view` with its header's cut-off and order (zero-phase), as
@@ -250,23 +254,21 @@ impl WeighStep {
             Ok(self.weigher.weigh(&w, &input, None)?)
         })()
         .map_err(|e| e.to_string())?;
-        let (vehicles, weights, split) = self.split(axles, vehicles, weights);
+        let parts = self.split(axles, vehicles, weights);
         let flags_event: Vec<String> = EVENT_FLAG_TEXT
             .iter()
             .filter(|(bit, _)| h.flags & bit != 0)
             .map(|(_, text)| text.to_string())
             .collect();
-        Ok(vehicles
-            .iter()
-            .zip(weights)
-            .zip(split)
-            .map(|((a, w), cut)| {
+        Ok(parts
+            .into_iter()
+            .map(|(a, w, cut)| {
                 let mut flags = flags_event.clone();
                 flags.extend(w.flags.iter().map(flag_text));
-                if let Some((n, spacing)) = cut {
+                if let Some(Cut { axles, spacing_m }) = cut {
                     flags.push(format!(
-                        "split: read as one vehicle of {n} axles that no class matches, split at \
-                         the {spacing:.2} m spacing into two classified vehicles"
+                        "split: read as one vehicle of {axles} axles that no class matches, split \
+                         at the {spacing_m:.2} m spacing into two classified vehicles"
                     ));
                 }
                 if a.flags & axle_flags::SPEED_UNCERTAIN != 0 {
@@ -323,8 +325,8 @@ impl WeighStep {
                     reduced_chi2: w.reduced_chi2,
                     condition_number: w.condition_number,
                     cutoff_hz: h.cutoff_hz,
-                    vssb_speed_rms_rel: convert::vssb_speed_rms_rel(a),
-                    fit_residual_rel: convert::fit_residual_rel(a),
+                    vssb_speed_rms_rel: convert::vssb_speed_rms_rel(&a),
+                    fit_residual_rel: convert::fit_residual_rel(&a),
                     flags,
                     gap_end_s: None,
                 }

@@ -314,11 +314,10 @@ impl<S: Service> RawSource<S> {
         self.linger_unless(max, || false)
     }
 
-    /// [`RawSource::linger`] that also gives up as soon as `abort()` is true (a source thread
-    /// of an in-process pipeline whose other threads were told to stop: its readers may never
-    /// leave).
+    /// [`RawSource::linger`] that also gives up as soon as `abort()` is true
+    /// ([`crate::linger::linger_serving`]).
     pub fn linger_unless(&self, max: Duration, abort: impl Fn() -> bool) -> bool {
-        let readers = || if abort() { 0 } else { self.channel.subscriber_count() };
-        crate::linger::linger(&self.node, readers, max) && !abort()
+        let readers = || self.channel.subscriber_count();
+        crate::linger::linger_serving(&self.node, readers, || {}, abort, max)
     }
 }
