@@ -449,15 +449,19 @@ where
         None => FilterState::new(site)?,
     };
     ready();
-    if let Some(end) = ended_at {
-        state.end_without_input(end, &output);
+    // After the end of stream: keep the ports until the readers of event are gone.
+    let linger = || {
         linger_serving(
             &node,
             || ev.subscriber_count(),
             || output.serve_history(),
             || false,
             DEFAULT_LINGER,
-        );
+        )
+    };
+    if let Some(end) = ended_at {
+        state.end_without_input(end, &output);
+        linger();
         let mut report = state.report.clone();
         report.exit = Some(StageExit::Stopped);
         return Ok(report);
@@ -479,13 +483,7 @@ where
         run_stage(&mut [&mut inlet], settings)?
     };
     if state.report.end_of_stream {
-        linger_serving(
-            &node,
-            || ev.subscriber_count(),
-            || output.serve_history(),
-            || false,
-            DEFAULT_LINGER,
-        );
+        linger();
     }
     let mut report = state.report.clone();
     report.exit = Some(exit);
