@@ -427,12 +427,15 @@ where
 
     /// Sends `header` with `len` values written in place by `value(i)`, then notifies (no
     /// intermediate buffer: e.g. transpose into channel-major order while writing). `len` must
-    /// equal `header.values()`.
+    /// equal `header.values()`. `finish` edits the header once the values are written, just
+    /// before the send (e.g. the stage's `out` stamp, so that writing the payload counts as the
+    /// stage's work and not as transport).
     pub fn send_from_fn(
         &self,
         header: &H,
         len: usize,
         value: impl FnMut(usize) -> f32,
+        finish: impl FnOnce(&mut H),
     ) -> Result<usize, BusError> {
         check_len(self.name, header, len)?;
         let mut sample = self
@@ -440,7 +443,8 @@ where
             .loan_slice_uninit(len)
             .map_err(|e| BusError::iox("loan slice", self.name, e))?;
         *sample.user_header_mut() = *header;
-        let sample = sample.write_from_fn(value);
+        let mut sample = sample.write_from_fn(value);
+        finish(sample.user_header_mut());
         let t = std::time::Instant::now();
         let n = self.sent(t, sample.send().map_err(|e| BusError::iox("send", self.name, e)))?;
         self.notify()?;

@@ -126,7 +126,7 @@ fn event_round_trip_channel_major_and_large_window_grows() {
         };
         h.trace.stamp_in(Stage::Filter);
         h.trace.stamp_out(Stage::Filter);
-        publ.send_from_fn(&h, c * n, |k| frames[(k % n) * c + k / n]).expect("send");
+        publ.send_from_fn(&h, c * n, |k| frames[(k % n) * c + k / n], |_| {}).expect("send");
         assert!(sub.wait_notification(Duration::from_secs(5)).expect("wait"));
         let s = sub.receive_checked().expect("receive").expect("event");
         assert_eq!(s.user_header(), &h);

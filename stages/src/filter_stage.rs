@@ -284,9 +284,9 @@ impl FilterState {
             }
             h.trace = self.trace_of_sample(event.end_sample().saturating_sub(1));
             h.trace.set_in(Stage::Filter, t_in);
-            h.trace.set_out(Stage::Filter, clock::monotonic_ns());
             let len = event.data.len();
-            match out.send_from_fn(&h, len, |i| wire_value(event, i)) {
+            let stamp = |h: &mut EventHeader| h.trace.set_out(Stage::Filter, clock::monotonic_ns());
+            match out.send_from_fn(&h, len, |i| wire_value(event, i), stamp) {
                 Ok(n) if n > 0 => {}
                 Ok(_) => self.report.undelivered += 1,
                 Err(e) => {
