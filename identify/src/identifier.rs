@@ -17,6 +17,8 @@
 //!    interferers (amplitudes fitted, times fixed), twice so that interferers use refined
 //!    times; the number of axles is chosen by the penalised criterion (prune insignificant,
 //!    add from the residual's matched filter), every position tested for an unresolved group.
+//!    A group's fitted axles are reported one by one when they are plausible (spacing, load
+//!    share: `Identifier::plausible_group`), else as one position at its Eq. 17 place.
 //!    With `IsolatedThenGlobal`, the speed and times are then refined on the chain's global
 //!    strains against the 1-D beam's influence lines.
 //!
@@ -924,6 +926,19 @@ impl Identifier {
         Some(h)
     }
 
+    /// Whether the fitted axles `m` of one group are each a real axle: consecutive ones at least
+    /// `identify.min_axle_spacing_m` apart, and each carrying at least
+    /// `identify.group_axle_min_load_ratio` of the group's heaviest (the axles of a tandem or
+    /// tridem share its load through the suspension; a split of one axle that only absorbs
+    /// the misfit of its response, e.g. bounce, gives a light or a too close sub-axle).
+    fn plausible_group(&self, veh: &VehicleModel, amps: &[f64], m: &[usize]) -> bool {
+        let s = &self.settings;
+        let top = m.iter().map(|&k| amps[k]).fold(0.0, f64::max);
+        let spaced =
+            m.windows(2).all(|w| (veh.taus[w[1]] - veh.taus[w[0]]) * veh.v >= s.min_axle_spacing_m);
+        spaced && top > 0.0 && m.iter().all(|&k| amps[k] >= s.group_axle_min_load_ratio * top)
+    }
+
     fn record_from_fit(
         &self,
         lv: &LaneVehicle,
@@ -936,9 +951,26 @@ impl Identifier {
         let v = veh.v;
         let s_ref = ctx.chain.s_ref();
         let amps = &f.amplitudes[0];
+        // Reported positions: every fitted axle of a group whose axles are plausible
+        // (`report_group_axles`, [`Self::plausible_group`]), else the group at its Eq. 17
+        // position; `groups` partitions the positions into the axle groups.
+        let mut positions: Vec<Vec<usize>> = Vec::new();
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut in_group: Vec<bool> = Vec::new();
+        for m in members {
+            let first = positions.len();
+            if m.len() > 1 && self.settings.report_group_axles && self.plausible_group(veh, amps, m)
+            {
+                positions.extend(m.iter().map(|&k| vec![k]));
+            } else {
+                positions.push(m.clone());
+            }
+            groups.push((first..positions.len()).collect());
+            in_group.resize(positions.len(), m.len() > 1);
+        }
         // Eq. 17 with the fitted amplitudes as weights.
         let combine = |t: &[f64]| -> Vec<f64> {
-            members
+            positions
                 .iter()
                 .map(|m| {
                     let w: f64 = m.iter().map(|&k| amps[k].max(1e-300)).sum();
@@ -966,8 +998,9 @@ impl Identifier {
                 .unwrap_or_else(|| vec![f64::NAN; taus.len()]);
             vssb_times.push(times);
         }
-        let pos_amps: Vec<f64> = members.iter().map(|m| m.iter().map(|&k| amps[k]).sum()).collect();
-        let prom: Vec<f64> = members
+        let pos_amps: Vec<f64> =
+            positions.iter().map(|m| m.iter().map(|&k| amps[k]).sum()).collect();
+        let prom: Vec<f64> = positions
             .iter()
             .map(|m| {
                 let a: f64 = m.iter().map(|&k| amps[k]).sum();
@@ -975,14 +1008,13 @@ impl Identifier {
                 a / e.max(1e-300)
             })
             .collect();
-        let groups: Vec<bool> = members.iter().map(|m| m.len() > 1).collect();
         let residual = (f.rss / f.tss.max(1e-300)).sqrt();
         Some(self.record(
             lv,
             run,
             v,
             &taus,
-            &groups,
+            (&in_group, groups),
             &pos_amps,
             prom,
             &vssb_times,
@@ -999,7 +1031,7 @@ impl Identifier {
         run: &ChainRun,
         v: f64,
         taus: &[f64],
-        groups: &[bool],
+        (in_group, groups): (&[bool], Vec<Vec<usize>>),
         amps: &[f64],
         prom: Vec<f64>,
         vssb_times: &[Vec<f64>],
@@ -1058,8 +1090,8 @@ impl Identifier {
             passage_times_s: passage,
             offsets_m: offsets,
             spacings_m: spacings,
-            groups: (0..n).map(|i| vec![i]).collect(),
-            is_group: groups.to_vec(),
+            groups,
+            is_group: in_group.to_vec(),
             amplitudes: amps.to_vec(),
             method,
             quality,
@@ -1127,14 +1159,14 @@ impl Identifier {
         if taus.is_empty() {
             return None;
         }
-        let groups = vec![false; taus.len()];
+        let in_group = vec![false; taus.len()];
         let amps = vec![0.0; taus.len()];
         Some(self.record(
             lv,
             run,
             v,
             &taus,
-            &groups,
+            (&in_group, (0..taus.len()).map(|p| vec![p]).collect()),
             &amps,
             prom,
             &vssb_times,

@@ -15,8 +15,10 @@
 //! - **Model fit** ([`fit`], default `speed_method = model_fit`): the exact single-axle response
 //!   of every isolated signal (triangles with kinks at the gauges), all signals and axles
 //!   jointly, by variable projection (amplitudes by least squares, speed and passage times by
-//!   Levenberg–Marquardt), the number of axles by a BIC-like criterion, unresolved axle groups
-//!   by a split test, reported at their load-weighted position (Eq. 17). Optional: bridge-mode
+//!   Levenberg–Marquardt), the number of axles by a BIC-like criterion, axle groups closer than
+//!   the VSSB resolution by a split test, each of their axles reported (flagged, sharing one
+//!   group) when they are plausible axles of one group, else the group at its load-weighted
+//!   position (Eq. 17; always with `report_group_axles` off). Optional: bridge-mode
 //!   shapes projected out of the chain (`nuisance_modes`), a low-pass applied to data and model
 //!   alike (`fit_lowpass_cycles`), axle-load variation in time (`load_variation_order`), and a
 //!   refinement on the global strains against the 1-D beam's influence lines

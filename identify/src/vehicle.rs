@@ -38,7 +38,9 @@ pub struct VehicleAxles {
     /// Window time (s from the window's first sample) at which the first axle is at the lane
     /// entrance.
     pub t0_s: f64,
-    /// Number of reported axle positions (a group counts once).
+    /// Number of reported axle positions: every axle, also those of a group closer than the
+    /// VSSB resolution, found by the sub-axle fit (`identify.report_group_axles`, default);
+    /// with it off, such a group is one position (it counts once).
     pub axle_count: usize,
     /// Per reported position, the window time (s) it passes each VSSB centre (O), chain order.
     pub passage_times_s: Vec<Vec<f64>>,
@@ -46,16 +48,54 @@ pub struct VehicleAxles {
     pub offsets_m: Vec<f64>,
     /// Spacings between consecutive positions (m).
     pub spacings_m: Vec<f64>,
-    /// Axle indices making up each reported position (for now one entry per position).
+    /// The positions making up each axle group, a partition of the positions in order:
+    /// consecutive axles closer than the VSSB resolution (`identify.group_max_spacing_m`) are
+    /// one group; every other position is a group of its own.
     pub groups: Vec<Vec<usize>>,
-    /// Whether each position is an unresolved axle group, reported at its load-weighted
-    /// (static-equivalent, Eq. 17) position.
+    /// Whether each position belongs to a group closer than the VSSB resolution: an axle of
+    /// a group of two or more positions, or (with `report_group_axles` off) a whole group
+    /// reported at its load-weighted (static-equivalent, Eq. 17) position.
     pub is_group: Vec<bool>,
     /// Fitted load amplitude of each position on the lane's chain (arbitrary units, relative
-    /// loads; groups hold the sum of their sub-axles).
+    /// loads; a whole-group position holds the sum of its sub-axles).
     pub amplitudes: Vec<f64>,
     /// Method that produced the speed and times.
     pub method: SpeedMethod,
     /// Quality figures.
     pub quality: Quality,
+}
+
+impl VehicleAxles {
+    /// Each axle group at its static-equivalent position (He et al. Eq. 17, the positions'
+    /// offsets weighted by their fitted amplitudes; the plain mean when those are not
+    /// positive): offsets behind the first position (m), one per group, in order. With every
+    /// position its own group these are the offsets.
+    pub fn group_equivalent_offsets_m(&self) -> Vec<f64> {
+        let singles: Vec<Vec<usize>>;
+        let groups = if self.groups.is_empty() {
+            singles = (0..self.offsets_m.len()).map(|p| vec![p]).collect();
+            &singles
+        } else {
+            &self.groups
+        };
+        groups
+            .iter()
+            .map(|g| {
+                let off = |p: usize| self.offsets_m.get(p).copied().unwrap_or(f64::NAN);
+                let amp = |p: usize| self.amplitudes.get(p).copied().unwrap_or(0.0);
+                let w: f64 = g.iter().map(|&p| amp(p)).sum();
+                if g.iter().all(|&p| amp(p) > 0.0) && w > 0.0 {
+                    g.iter().map(|&p| amp(p) * off(p)).sum::<f64>() / w
+                } else {
+                    g.iter().map(|&p| off(p)).sum::<f64>() / g.len() as f64
+                }
+            })
+            .collect()
+    }
+
+    /// Spacings between consecutive groups at their static-equivalent positions (m), see
+    /// [`Self::group_equivalent_offsets_m`].
+    pub fn group_equivalent_spacings_m(&self) -> Vec<f64> {
+        self.group_equivalent_offsets_m().windows(2).map(|w| w[1] - w[0]).collect()
+    }
 }

@@ -55,9 +55,10 @@ fn measure(
                 st.cases += 1;
                 let Some(r) = out.iter().find(|r| r.lane == 1) else { continue };
                 st.speed.push(((r.speed_mps - v) / v).abs());
-                if out.len() == 1 && r.axle_count == exp.len() + 1 {
+                let spacings = r.group_equivalent_spacings_m();
+                if out.len() == 1 && spacings.len() == exp.len() {
                     st.count_ok += 1;
-                    for (a, b) in r.spacings_m.iter().zip(&exp) {
+                    for (a, b) in spacings.iter().zip(&exp) {
                         st.spacing.push(((a - b) / b).abs());
                     }
                 }
@@ -137,9 +138,10 @@ fn measure_dy(settings: IdentifySettings, dy0: Dynamics, seeds: u64, speeds: &[f
                         r.amplitudes
                     );
                 }
-                if out.len() == 1 && r.axle_count == exp.len() + 1 {
+                let spacings = r.group_equivalent_spacings_m();
+                if out.len() == 1 && spacings.len() == exp.len() {
                     st.count_ok += 1;
-                    for (a, b) in r.spacings_m.iter().zip(&exp) {
+                    for (a, b) in spacings.iter().zip(&exp) {
                         st.spacing.push(((a - b) / b).abs());
                     }
                 }

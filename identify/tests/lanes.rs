@@ -21,9 +21,10 @@ fn check_vehicle(out: &[VehicleAxles], lane: u32, truck: &Truck, v: f64, tol: f6
         .find(|r| r.lane == lane)
         .unwrap_or_else(|| panic!("no vehicle in lane {lane}: {out:#?}"));
     let exp = expected_spacings(truck, 2.0);
-    assert_eq!(r.axle_count, exp.len() + 1, "lane {lane}: {r:#?}");
+    let spacings = r.group_equivalent_spacings_m();
+    assert_eq!(spacings.len(), exp.len(), "lane {lane}: {r:#?}");
     assert!((r.speed_mps - v).abs() / v < tol, "lane {lane} speed {} vs {v}", r.speed_mps);
-    for (a, b) in r.spacings_m.iter().zip(&exp) {
+    for (a, b) in spacings.iter().zip(&exp) {
         assert!((a - b).abs() / b < 2.0 * tol, "lane {lane} spacing {a} vs {b}");
     }
 }

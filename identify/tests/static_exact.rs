@@ -1,4 +1,5 @@
-//! Noise-free static signals: speed and spacings exact; groups at their Eq. 17 position.
+//! Noise-free static signals: speed and spacings exact; a group's axles resolved (or, with
+//! `identify.report_group_axles` off, the group at its Eq. 17 position).
 //!
 //! Two fits are checked. With `identify.fit_blocks_per_base = 0` the model is sampled where the
 //! data is and a static signal is fitted exactly (1e-6). With the default block means, the
@@ -29,10 +30,19 @@ fn run_with(
     if let Some(b) = blocks {
         site.identify.fit_blocks_per_base = b;
     }
+    run_site(&site, beam, truck, v)
+}
+
+fn run_site(
+    site: &bwim_site::Site,
+    beam: Beam,
+    truck: Truck,
+    v: f64,
+) -> Vec<bwim_identify::VehicleAxles> {
     let p = vec![Passage { truck, lane: 0, speed: v, t_enter: 0.4 }];
     let d = duration(beam, &p);
-    let data = generate(beam, &site, &p, Dynamics::none(), d);
-    let id = Identifier::new(&site).expect("identifier");
+    let data = generate(beam, site, &p, Dynamics::none(), d);
+    let id = Identifier::new(site).expect("identifier");
     id.identify(&Window::raw(site.sample_rate_hz, &data)).expect("identify")
 }
 
@@ -79,20 +89,41 @@ fn three_axle_exact() {
     }
 }
 
+/// The 5-axle truck's tridem (1.1 m spacings, under the 2 m VSSB resolution) is read axle by
+/// axle by the sub-axle fit, flagged as one group; at its Eq. 17 position it stands where the
+/// paper's grouped reading puts it (spacing 6.165 m).
 #[test]
-fn five_axle_reads_three_positions() {
+fn five_axle_reads_five_axles_with_the_tridem_as_one_group() {
     for v in [10.0, 20.0, 30.0] {
         for (blocks, tol) in [(Some(0.0), EVERY_SAMPLE), (None, BLOCK_MEAN)] {
             let out = run_with(Beam::Simple(20.0), &XS, Truck::five_axle(), v, blocks);
             assert_eq!(out.len(), 1);
             let r = &out[0];
-            assert_eq!(r.axle_count, 3, "{r:#?}");
-            assert_eq!(r.is_group, vec![false, false, true]);
+            assert_eq!(r.axle_count, 5, "{r:#?}");
+            assert_eq!(r.groups, vec![vec![0], vec![1], vec![2, 3, 4]]);
+            assert_eq!(r.is_group, vec![false, false, true, true, true]);
             assert!((r.speed_mps - v).abs() / v < tol, "speed {}", r.speed_mps);
             assert!((r.spacings_m[0] - 3.0).abs() / 3.0 < tol, "{:?}", r.spacings_m);
-            assert!((r.spacings_m[1] - 6.165).abs() / 6.165 < tol, "{:?}", r.spacings_m);
+            for (k, exp) in [(1, 5.065), (2, 1.1), (3, 1.1)] {
+                assert!((r.spacings_m[k] - exp).abs() < 0.05, "{:?}", r.spacings_m);
+            }
+            let eq = r.group_equivalent_spacings_m();
+            assert!((eq[1] - 6.165).abs() / 6.165 < tol, "{eq:?}");
         }
     }
+}
+
+/// With `report_group_axles` off the tridem is one position at its Eq. 17 place.
+#[test]
+fn five_axle_reads_three_positions_without_group_axles() {
+    let mut site = site(Beam::Simple(20.0), &XS);
+    site.identify.report_group_axles = false;
+    let out = run_site(&site, Beam::Simple(20.0), Truck::five_axle(), 20.0);
+    assert_eq!(out.len(), 1);
+    let r = &out[0];
+    assert_eq!(r.axle_count, 3, "{r:#?}");
+    assert_eq!(r.is_group, vec![false, false, true]);
+    assert!((r.spacings_m[1] - 6.165).abs() / 6.165 < BLOCK_MEAN, "{:?}", r.spacings_m);
 }
 
 #[test]

@@ -161,6 +161,16 @@ pub struct IdentifySettings {
     /// at noise 0: without them a vehicle at the roadway centre reads 1–2 % fast; adding the
     /// lines of the other lanes as free components instead was ill-conditioned and worse.)
     pub influence_lines_transfer_force: bool,
+    /// Report every axle of a group closer than the VSSB resolution at its own fitted position
+    /// (the group's axles share a group index and carry the group flag) instead of one position
+    /// at the group's load-weighted centre (He et al. Eq. 17). Default true.
+    pub report_group_axles: bool,
+    /// A group's axles are reported one by one only when each carries at least this fraction of
+    /// the group's heaviest axle's fitted load (and they are `min_axle_spacing_m` apart); else
+    /// the group is one position at its Eq. 17 place. A tandem's or tridem's suspension shares
+    /// the load (within ±20 % on a loaded truck); a sub-axle far lighter than its neighbour is
+    /// the fit absorbing a misfit of one axle's response. Default 0.4.
+    pub group_axle_min_load_ratio: f64,
 }
 
 impl Default for IdentifySettings {
@@ -198,6 +208,8 @@ impl Default for IdentifySettings {
             detect_skip_transfer_vssbs: true,
             use_channel_influence_lines: true,
             influence_lines_transfer_force: true,
+            report_group_axles: true,
+            group_axle_min_load_ratio: 0.4,
         }
     }
 }
@@ -261,6 +273,7 @@ impl IdentifySettings {
             ("min_relative_axle_load", self.min_relative_axle_load),
             ("cross_lane_ratio", self.cross_lane_ratio),
             ("shared_axle_min_ratio", self.shared_axle_min_ratio),
+            ("group_axle_min_load_ratio", self.group_axle_min_load_ratio),
         ];
         for (name, v) in fractions {
             if !(v.is_finite() && (0.0..1.0).contains(&v)) {

@@ -52,11 +52,14 @@ pub enum SignalMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Unknowns {
-    /// One weight per axle (default).
-    #[default]
+    /// One weight per axle, also for the axles of a closely spaced group (their columns are
+    /// nearly collinear: the group's weight is sound, its axles' split is not).
     Axles,
-    /// One weight per axle group, shared equally by its axles (for closely spaced axles whose
-    /// individual weights are ill-conditioned).
+    /// One weight per axle group, shared equally by its axles (default). The groups are the
+    /// identification's: axles closer than the VSSB resolution (a tandem, a tridem, whose
+    /// individual weights are ill-conditioned and whose suspensions share the load); every
+    /// other axle is a group of its own.
+    #[default]
     Groups,
 }
 
@@ -81,7 +84,7 @@ pub struct WeighSettings {
     pub tikhonov: f64,
     /// Which signals are fitted (default `auto`).
     pub signal_mode: SignalMode,
-    /// One weight per axle or per group (default `axles`).
+    /// One weight per axle or per group (default `groups`).
     pub unknowns: Unknowns,
     /// Interpolation of influence-line ordinates (default `linear`).
     pub interpolation: Interpolation,
@@ -126,7 +129,7 @@ impl Default for WeighSettings {
         WeighSettings {
             tikhonov: 0.0,
             signal_mode: SignalMode::Auto,
-            unknowns: Unknowns::Axles,
+            unknowns: Unknowns::Groups,
             interpolation: Interpolation::Linear,
             noise_std_microstrain: None,
             min_quiet_samples: 64,

@@ -144,11 +144,19 @@ mod tests {
         }
     }
 
+    /// A record of these spacings; axles closer than 2 m (the default site's VSSB resolution)
+    /// are one group, flagged.
     fn record(entry: f64, speed: f64, spacings: &[f64], gvw: f64) -> VehicleRecord {
         let mut offsets = vec![0.0];
+        let mut axle_groups = vec![0u32];
         for s in spacings {
             offsets.push(offsets.last().copied().unwrap_or(0.0) + s);
+            let g = axle_groups.last().copied().unwrap_or(0);
+            axle_groups.push(if *s < 2.0 { g } else { g + 1 });
         }
+        let is_group = (0..offsets.len())
+            .map(|i| axle_groups.iter().filter(|&&g| g == axle_groups[i]).count() > 1)
+            .collect();
         VehicleRecord {
             event_id: 1,
             vehicle_index: 0,
@@ -158,7 +166,8 @@ mod tests {
             speed_mps: speed,
             accel_mps2: 0.0,
             axle_count: offsets.len(),
-            is_group: vec![false; offsets.len()],
+            is_group,
+            axle_groups,
             axle_weights_kn: vec![gvw / offsets.len() as f64; offsets.len()],
             axle_offsets_m: offsets,
             spacings_m: spacings.to_vec(),

@@ -65,14 +65,17 @@ pub struct VehicleScore {
     pub speed_err_pct: Option<f64>,
     /// True group-equivalent spacings (m).
     pub spacings_true_m: Vec<f64>,
-    /// Identified spacings (m).
+    /// Identified group-equivalent spacings (m): the record's axle groups at their Eq. 17
+    /// positions (a record whose groups are one position each gives its spacings as they are).
     pub spacings_m: Vec<f64>,
     /// Spacing errors (%), when the position counts agree.
     pub spacing_err_pct: Vec<f64>,
     /// True number of positions (groups count once).
     pub axle_count_true: usize,
-    /// Identified number of positions.
+    /// Identified number of positions (the record's groups count once).
     pub axle_count: Option<usize>,
+    /// Identified number of axles (every reported axle of a group counted).
+    pub axles: Option<usize>,
     /// True GVW (kN).
     pub gvw_true_kn: f64,
     /// Weighed GVW (kN).
@@ -117,7 +120,7 @@ impl VehicleScore {
 
     /// The record has every axle, groups resolved into their axles.
     pub fn every_axle_found(&self) -> bool {
-        self.axle_count == Some(self.axles_true)
+        self.axles == Some(self.axles_true)
     }
 
     /// The true vehicle has an axle group (axles closer than the truth's group threshold).
@@ -304,6 +307,7 @@ pub fn score(
             spacing_err_pct: Vec::new(),
             axle_count_true: groups.len(),
             axle_count: None,
+            axles: None,
             gvw_true_kn: t.gvw_kn,
             gvw_kn: None,
             gvw_err_pct: None,
@@ -323,8 +327,10 @@ pub fn score(
             s.lane_identified = Some(r.lane);
             s.speed_mps = Some(r.speed_mps);
             s.speed_err_pct = Some(pct(r.speed_mps, t.speed_mps));
-            s.spacings_m = r.spacings_m.clone();
-            s.axle_count = Some(r.axle_count);
+            let equivalent = r.group_equivalent();
+            s.spacings_m = equivalent.windows(2).map(|w| w[1].0 - w[0].0).collect();
+            s.axle_count = Some(equivalent.len());
+            s.axles = Some(r.axle_count);
             s.gvw_kn = Some(r.gvw_kn);
             s.gvw_err_pct = Some(pct(r.gvw_kn, t.gvw_kn));
             s.flags = r.flags.clone();
@@ -338,13 +344,13 @@ pub fn score(
                     .filter_map(|k| Some((r.spacings_m.get(k)? - t.spacings_m[k]).abs()))
                     .collect();
             }
-            if r.axle_count == groups.len() {
+            if equivalent.len() == groups.len() {
                 s.spacing_err_pct =
-                    r.spacings_m.iter().zip(&spacings_true).map(|(a, b)| pct(*a, *b)).collect();
+                    s.spacings_m.iter().zip(&spacings_true).map(|(a, b)| pct(*a, *b)).collect();
                 s.position_weights = groups
                     .iter()
-                    .zip(&r.axle_weights_kn)
-                    .map(|(g, w)| (g.load_kn, *w, pct(*w, g.load_kn), g.axles.len() > 1))
+                    .zip(&equivalent)
+                    .map(|(g, (_, w))| (g.load_kn, *w, pct(*w, g.load_kn), g.axles.len() > 1))
                     .collect();
             }
         }
@@ -388,6 +394,7 @@ mod tests {
             axle_offsets_m: vec![0.0, 5.1],
             spacings_m: vec![5.1],
             is_group: vec![false, false],
+            axle_groups: vec![0, 1],
             class_code,
             axle_weights_kn: vec![41.0, 79.0],
             gvw_kn: 120.0,

@@ -9,8 +9,10 @@
 //! - Quality: `speed_spread_m_s = vssb_speed_rms_rel · |v|`, `confidence = 1 −
 //!   fit_residual_rel` (clamped to 0…1), `min_prominence_ue = min prominence (σ) · noise σ
 //!   (µε)`, `peak_correlation = 0` (the model fit uses none); all f32.
-//! - Unresolved axle groups: bit `i` of `unresolved_mask`. Every reported position is its own
-//!   group (`axle_groups[i] = i`), as the identification reports positions.
+//! - Axle groups: `axle_groups[i]` is the identification's group of position `i` (0, 1, … in
+//!   order; a tandem's or tridem's axles share one), `group_count` their number; bit `i` of
+//!   `unresolved_mask` marks a position of a group closer than the VSSB resolution (an axle
+//!   the sub-axle fit found, or a whole group at its Eq. 17 position).
 //! - At most [`MAX_AXLES`] positions (more: `AXLES_TRUNCATED`, the first 16 kept).
 //! - Wire vehicle `residual` holds the Moses fit's residual RMS (µε).
 
@@ -35,18 +37,32 @@ pub fn axles_record(header: &EventHeader, v: &VehicleAxles, index: usize, n: usi
         accel_m_s2: v.accel_mps2,
         t0_s: header.first_sample as f64 / fs + v.t0_s,
         axle_count: count as u32,
-        group_count: count as u32,
         trace: header.trace,
         ..AxlesRecord::default()
     };
-    for i in 0..count {
+    let mut group = vec![None; count];
+    for (g, members) in v.groups.iter().enumerate() {
+        for &i in members {
+            if let Some(slot) = group.get_mut(i) {
+                *slot = Some(g);
+            }
+        }
+    }
+    // Positions the identification left out of its groups (none, by its contract) are groups
+    // of their own; group indices are renumbered 0, 1, … in axle order.
+    let mut next = 0u8;
+    for (i, g) in group.iter().enumerate() {
         r.axle_offsets_m[i] = v.offsets_m[i];
         r.axle_times_s[i] = if v.speed_mps != 0.0 { v.offsets_m[i] / v.speed_mps } else { 0.0 };
-        r.axle_groups[i] = i as u8;
+        if i > 0 && (g.is_none() || *g != group[i - 1]) {
+            next += 1;
+        }
+        r.axle_groups[i] = next;
         if v.is_group.get(i).copied().unwrap_or(false) {
             r.unresolved_mask |= 1 << i;
         }
     }
+    r.group_count = if count > 0 { u32::from(next) + 1 } else { 0 };
     if v.axle_count > MAX_AXLES {
         r.flags |= axle_flags::AXLES_TRUNCATED;
     }
@@ -120,8 +136,25 @@ pub fn weigh_axles(r: &AxlesRecord, first_sample: u64, fs: f64) -> WeighAxles {
         accel_mps2: r.accel_m_s2,
         t0_s: r.t0_s - first_sample as f64 / fs,
         axle_offsets_m: r.axle_offsets().to_vec(),
-        groups: Vec::new(),
+        groups: groups_of(r),
     }
+}
+
+/// The axle groups of `r` as index lists (from `axle_groups`), a partition of its axles in
+/// order; empty when the record's group indices are not a valid partition (each axle is then
+/// its own group).
+pub fn groups_of(r: &AxlesRecord) -> Vec<Vec<usize>> {
+    let n = (r.axle_count as usize).min(MAX_AXLES);
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for i in 0..n {
+        let g = r.axle_groups[i] as usize;
+        match g.cmp(&out.len()) {
+            std::cmp::Ordering::Less if g + 1 == out.len() => out[g].push(i),
+            std::cmp::Ordering::Equal => out.push(vec![i]),
+            _ => return Vec::new(),
+        }
+    }
+    out
 }
 
 /// Whether position `i` of `r` is an unresolved group.
@@ -174,7 +207,10 @@ pub fn wire_vehicle(rec: &VehicleRecord, axles: &AxlesRecord, header: &EventHead
     let mut w = WireVehicle::from_axles(axles);
     let n = rec.axle_weights_kn.len().min(MAX_AXLES);
     w.axle_weights_kn[..n].copy_from_slice(&rec.axle_weights_kn[..n]);
-    w.group_weights_kn[..n].copy_from_slice(&rec.axle_weights_kn[..n]);
+    // Group g's weight is the sum of its axles' (axle_groups from the axles record).
+    for (g, members) in rec.groups().iter().enumerate().take(MAX_AXLES) {
+        w.group_weights_kn[g] = members.iter().filter_map(|&i| rec.axle_weights_kn.get(i)).sum();
+    }
     w.gvw_kn = rec.gvw_kn;
     w.residual = rec.residual_rms_microstrain;
     w.flags = vehicle_flag_bits(rec, axles);
@@ -218,6 +254,7 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
         axle_offsets_m: offsets,
         spacings_m: spacings,
         is_group: is_group(w.unresolved_mask, n),
+        axle_groups: w.axle_groups[..n].iter().map(|&g| u32::from(g)).collect(),
         class_code: w.class_code,
         axle_weights_kn: w.axle_weights_kn[..n].to_vec(),
         gvw_kn: w.gvw_kn,
@@ -293,6 +330,7 @@ pub fn gap_records(
         axle_offsets_m: Vec::new(),
         spacings_m: Vec::new(),
         is_group: Vec::new(),
+        axle_groups: Vec::new(),
         class_code: 0,
         axle_weights_kn: Vec::new(),
         gvw_kn: f64::NAN,
@@ -330,8 +368,12 @@ mod tests {
             passage_times_s: Vec::new(),
             spacings_m: offsets.windows(2).map(|p| p[1] - p[0]).collect(),
             offsets_m: offsets,
-            groups: (0..n).map(|i| vec![i]).collect(),
-            is_group: (0..n).map(|i| i == 1).collect(),
+            // Axles 1 and 2 (1.3 m apart) are one group.
+            groups: (0..n)
+                .filter(|&i| i != 2)
+                .map(|i| if i == 1 && n > 2 { vec![1, 2] } else { vec![i] })
+                .collect(),
+            is_group: (0..n).map(|i| (i == 1 || i == 2) && n > 2).collect(),
             amplitudes: vec![1.0; n],
             method: SpeedMethod::ModelFit,
             quality: Quality {
@@ -363,10 +405,18 @@ mod tests {
         assert_eq!(recs[1].flags, axle_flags::MULTIPLE_PRESENCE | axle_flags::LAST_OF_EVENT);
         assert_eq!(r.t0_s, 10.0 + 0.75);
         assert_eq!(r.axle_offsets(), &v.offsets_m[..]);
-        assert_eq!(is_group(r.unresolved_mask, 3), vec![false, true, false]);
+        assert_eq!(is_group(r.unresolved_mask, 3), vec![false, true, true]);
+        assert_eq!((&r.axle_groups[..3], r.group_count), (&[0u8, 1, 1][..], 2));
+        assert_eq!(groups_of(&r), vec![vec![0], vec![1, 2]]);
         let w = weigh_axles(&r, h.first_sample, h.sample_rate_hz);
         assert_eq!(w.t0_s, 0.75);
         assert_eq!(w.axle_offsets_m, v.offsets_m);
+        assert_eq!(w.groups, vec![vec![0], vec![1, 2]]);
+        assert_eq!(recs[1].group_count, 2, "two axles, each its own group");
+        // Group indices that are not a partition in order: every axle its own group.
+        let mut bad = r;
+        bad.axle_groups[..3].copy_from_slice(&[0, 2, 2]);
+        assert!(groups_of(&bad).is_empty());
         assert!((vssb_speed_rms_rel(&r) - 0.01).abs() < 1e-8);
         assert!((fit_residual_rel(&r) - 0.125).abs() < 1e-7);
         assert_eq!(r.quality.min_prominence_ue, 6.0);
@@ -404,7 +454,8 @@ mod tests {
             axle_count: 3,
             axle_offsets_m: a.axle_offsets().to_vec(),
             spacings_m: a.spacings().collect(),
-            is_group: vec![false, true, false],
+            is_group: vec![false, true, true],
+            axle_groups: vec![0, 1, 1],
             axle_weights_kn: vec![50.0, 120.0, 80.5],
             gvw_kn: 250.5,
             residual_rms_microstrain: 0.4,
@@ -422,6 +473,8 @@ mod tests {
         let back = record_from_wire(&w);
         assert_eq!(back.axle_weights_kn, rec.axle_weights_kn);
         assert_eq!(back.is_group, rec.is_group);
+        assert_eq!(back.axle_groups, rec.axle_groups);
+        assert_eq!((w.group_count, &w.group_weights_kn[..3]), (2, &[50.0, 200.5, 0.0][..]));
         assert_eq!(back.gvw_kn, rec.gvw_kn);
         assert_eq!(back.entry_time_s, rec.entry_time_s);
         assert_eq!(back.axle_offsets_m, rec.axle_offsets_m);

@@ -13,7 +13,7 @@
 //! An event without vehicle, or whose weighing fails, gives an [`EventOutcome`] with its error
 //! and no record: never dropped silently.
 
-use bwim_bus::{AxlesRecord, EventHeader, axle_flags, event_flags};
+use bwim_bus::{AxlesRecord, EventHeader, MAX_AXLES, axle_flags, event_flags};
 pub use bwim_classify::ClassTable;
 use bwim_classify::VehicleAxles as ClassAxles;
 use bwim_filter::{Event, FilterError, Lowpass};
@@ -196,7 +196,8 @@ impl WeighStep {
         let mut out = Vec::new();
         for (a, w) in whole {
             let spacings: Vec<f64> = a.spacings().collect();
-            let parts = split::split_point(table, &spacings, &w.axle_weights_kn)
+            let groups = &a.axle_groups[..(a.axle_count as usize).min(MAX_AXLES)];
+            let parts = split::split_point(table, &spacings, &w.axle_weights_kn, groups)
                 .and_then(|k| Some((k, split::split_axles(&a, k, next)?)));
             let Some((k, [first, second])) = parts else {
                 out.push((a, w, None));
@@ -287,12 +288,14 @@ impl WeighStep {
                 let n = a.axle_count as usize;
                 let spacings: Vec<f64> = a.spacings().collect();
                 let is_group = convert::is_group(a.unresolved_mask, n);
-                let (class_code, class_doubt) = self.classify(
-                    &spacings,
-                    &w.axle_weights_kn,
-                    w.gvw_kn,
-                    is_group.iter().any(|g| *g),
-                );
+                let axle_groups: Vec<u32> =
+                    a.axle_groups[..n.min(MAX_AXLES)].iter().map(|&g| u32::from(g)).collect();
+                // A flagged position alone in its group is a whole group read as one axle.
+                let whole_group = (0..n).any(|i| {
+                    is_group[i] && axle_groups.iter().filter(|&&g| g == axle_groups[i]).count() == 1
+                });
+                let (class_code, class_doubt) =
+                    self.classify(&spacings, &w.axle_weights_kn, w.gvw_kn, whole_group);
                 if class_code == 0 && self.classes.is_some() {
                     flags.push(
                         "unclassified: no class of the table matches (an unusual vehicle, or \
@@ -318,6 +321,7 @@ impl WeighStep {
                     axle_offsets_m: a.axle_offsets().to_vec(),
                     spacings_m: spacings,
                     is_group,
+                    axle_groups,
                     class_code,
                     axle_weights_kn: w.axle_weights_kn,
                     gvw_kn: w.gvw_kn,

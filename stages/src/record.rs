@@ -1,9 +1,12 @@
 //! The vehicle record: everything bwim knows of one vehicle, as written to the sinks.
 //!
 //! Times are seconds from the stream's first sample; weights in kN; speeds in m/s; spacings and
-//! offsets in m, measured from the first reported axle position. A reported position that is an
-//! unresolved axle group (`is_group`) stands at the group's static-equivalent position (He et
-//! al. Eq. 17) and its weight is the group's.
+//! offsets in m, measured from the first reported axle position. Axles closer than the VSSB
+//! resolution (a tandem, a tridem) are reported one by one as the sub-axle fit found them, flagged
+//! `is_group` and sharing one `axle_groups` index; with `identify.report_group_axles` off, or when
+//! the fit found one axle where the group is, the group is one position at its static-equivalent
+//! place (He et al. Eq. 17, flagged `is_group`, alone in its group) carrying the group's weight.
+//! [`VehicleRecord::group_equivalent`] gives the groups' Eq. 17 positions and weights either way.
 //!
 //! In JSON, a non-finite number is written `null` and read back as NaN.
 
@@ -40,8 +43,16 @@ pub struct VehicleRecord {
     pub axle_offsets_m: Vec<f64>,
     /// Spacings between consecutive positions (m).
     pub spacings_m: Vec<f64>,
-    /// Whether each position is an unresolved axle group.
+    /// Whether each position belongs to an axle group closer than the VSSB resolution: an axle
+    /// of a group whose axles the sub-axle fit found (several positions sharing one
+    /// `axle_groups` index), or a whole unresolved group at its static-equivalent position (a
+    /// position alone in its group).
     pub is_group: Vec<bool>,
+    /// Group index of each position (0, 1, … in order; positions sharing one are one group of
+    /// closely spaced axles). Empty in records written before groups were resolved: every
+    /// position its own group.
+    #[serde(default)]
+    pub axle_groups: Vec<u32>,
     /// Vehicle class code in the site's class table (`classify`; 0 = unclassified).
     #[serde(default)]
     pub class_code: u32,
@@ -76,6 +87,49 @@ pub struct VehicleRecord {
 }
 
 impl VehicleRecord {
+    /// The positions of each axle group (from `axle_groups`; every position its own group when
+    /// `axle_groups` does not have one index per position).
+    pub fn groups(&self) -> Vec<Vec<usize>> {
+        let n = self.axle_offsets_m.len();
+        let mut out: Vec<Vec<usize>> = Vec::new();
+        for i in 0..n {
+            let same = i > 0
+                && self.axle_groups.len() == n
+                && self.axle_groups[i] == self.axle_groups[i - 1];
+            match out.last_mut() {
+                Some(g) if same => g.push(i),
+                _ => out.push(vec![i]),
+            }
+        }
+        out
+    }
+
+    /// Each group at its static-equivalent position (He et al. Eq. 17: the weight-weighted mean
+    /// of its axles' offsets; the plain mean when it weighs nothing): (offset behind the first
+    /// position in m, group weight in kN), in order.
+    pub fn group_equivalent(&self) -> Vec<(f64, f64)> {
+        self.groups()
+            .iter()
+            .map(|g| {
+                let w: f64 =
+                    g.iter().map(|&i| self.axle_weights_kn.get(i).copied().unwrap_or(0.0)).sum();
+                let mean = g.iter().map(|&i| self.axle_offsets_m[i]).sum::<f64>() / g.len() as f64;
+                let pos = if w > 0.0 {
+                    g.iter()
+                        .map(|&i| {
+                            self.axle_weights_kn.get(i).copied().unwrap_or(0.0)
+                                * self.axle_offsets_m[i]
+                        })
+                        .sum::<f64>()
+                        / w
+                } else {
+                    mean
+                };
+                (pos, w)
+            })
+            .collect()
+    }
+
     /// Whether this is a gap record, not a vehicle.
     pub fn is_gap(&self) -> bool {
         self.gap_end_s.is_some()

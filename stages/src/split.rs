@@ -8,7 +8,7 @@
 //! vehicle is split at the spacing that leaves two vehicles of at least two axles each which
 //! the table both classifies with their own weights; among several such spacings the longest
 //! (the gap between two vehicles includes both overhangs; an unresolved axle group is one
-//! position, so no cut falls inside one). A vehicle some class matches is never split: a
+//! position, and no cut falls inside a group of resolved axles either). A vehicle some class matches is never split: a
 //! follower whose axle
 //! pattern, with its leader's, is a plausible vehicle stays merged (the classes cannot tell).
 //!
@@ -23,9 +23,15 @@ use bwim_weigh::{WeighFlag, WeighResult};
 
 use crate::process::class_code;
 
-/// Where to split a vehicle of these spacings (m) and axle weights (kN): the index of the
-/// first axle of the second vehicle, or `None`.
-pub fn split_point(table: &ClassTable, spacings: &[f64], weights: &[f64]) -> Option<usize> {
+/// Where to split a vehicle of these spacings (m), axle weights (kN) and axle group indices
+/// (one per axle, as [`AxlesRecord::axle_groups`]; empty: every axle its own group): the
+/// index of the first axle of the second vehicle, never inside a group, or `None`.
+pub fn split_point(
+    table: &ClassTable,
+    spacings: &[f64],
+    weights: &[f64],
+    groups: &[u8],
+) -> Option<usize> {
     let n = weights.len();
     if n < 4 || spacings.len() + 1 != n {
         return None;
@@ -35,9 +41,11 @@ pub fn split_point(table: &ClassTable, spacings: &[f64], weights: &[f64]) -> Opt
         return None;
     }
     let classified = |s: &[f64], w: &[f64]| class_code(table, s, w, w.iter().sum()) != 0;
+    let between_groups = |k: usize| groups.len() != n || groups[k] != groups[k - 1];
     (2..=n - 2)
         .filter(|&k| {
-            classified(&spacings[..k - 1], &weights[..k])
+            between_groups(k)
+                && classified(&spacings[..k - 1], &weights[..k])
                 && classified(&spacings[k..], &weights[k..])
         })
         .max_by(|&a, &b| spacings[a - 1].total_cmp(&spacings[b - 1]))
@@ -57,7 +65,7 @@ pub fn split_axles(a: &AxlesRecord, k: usize, index: u32) -> Option<[AxlesRecord
     let mut first = *a;
     let mut second = *a;
     first.axle_count = k as u32;
-    first.group_count = k as u32;
+    first.group_count = u32::from(a.axle_groups[k - 1]) + 1;
     first.flags &= !axle_flags::LAST_OF_EVENT;
     first.unresolved_mask = a.unresolved_mask & ((1u32 << k) - 1);
     for i in k..MAX_AXLES {
@@ -68,7 +76,8 @@ pub fn split_axles(a: &AxlesRecord, k: usize, index: u32) -> Option<[AxlesRecord
     let m = n - k;
     second.vehicle_index = index;
     second.axle_count = m as u32;
-    second.group_count = m as u32;
+    let g0 = a.axle_groups[k];
+    second.group_count = a.group_count.saturating_sub(u32::from(g0)).max(1);
     second.t0_s = a.t0_s + tau;
     second.speed_m_s = a.speed_m_s + a.accel_m_s2 * tau;
     second.unresolved_mask = a.unresolved_mask >> k;
@@ -79,7 +88,7 @@ pub fn split_axles(a: &AxlesRecord, k: usize, index: u32) -> Option<[AxlesRecord
         let o = a.axle_offsets_m[k + i] - d;
         second.axle_offsets_m[i] = o;
         second.axle_times_s[i] = if second.speed_m_s != 0.0 { o / second.speed_m_s } else { 0.0 };
-        second.axle_groups[i] = i as u8;
+        second.axle_groups[i] = a.axle_groups[k + i].saturating_sub(g0);
     }
     Some([first, second])
 }
@@ -135,18 +144,21 @@ mod tests {
         let t = fhwa();
         // Two HS20s 5 m apart: six axles no class matches; split before the fourth.
         let w: Vec<f64> = HS20.iter().chain(&HS20).copied().collect();
-        assert_eq!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w), Some(3));
+        assert_eq!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &[]), Some(3));
+        // The same axles, the gap's two axles one group: never a cut inside it.
+        let grouped = [0, 1, 2, 2, 3, 4];
+        assert_ne!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &grouped), Some(3));
         // A 2-axle truck 7.9 m behind an HS20: the cut is at the 7.9 m gap, not inside a truck.
         let w2 = [35.6, 142.3, 142.3, 24.5, 49.0];
         let s2 = [4.27, 4.27, 12.0, 7.9];
-        assert_eq!(split_point(&t, &s2, &w2), Some(3));
+        assert_eq!(split_point(&t, &s2, &w2, &[0, 1, 2, 3, 4]), Some(3));
         // One HS20, and one 5-axle semi-trailer (class 9): nothing to split.
-        assert_eq!(split_point(&t, &[4.27, 4.27], &HS20), None);
+        assert_eq!(split_point(&t, &[4.27, 4.27], &HS20, &[]), None);
         let semi = [50.0, 80.0, 80.0, 80.0, 80.0];
         assert_ne!(class_code(&t, &[3.0, 5.065, 1.1, 1.1], &semi, 370.0), 0);
-        assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi), None);
+        assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi, &[0, 1, 2, 2, 2]), None);
         // Lengths that do not agree: no split.
-        assert_eq!(split_point(&t, &[4.27], &w), None);
+        assert_eq!(split_point(&t, &[4.27], &w, &[]), None);
     }
 
     #[test]
@@ -166,6 +178,15 @@ mod tests {
             a.axle_offsets_m[i] = *o;
             a.axle_groups[i] = i as u8;
         }
+        let mut grouped = a;
+        grouped.axle_groups[..5].copy_from_slice(&[0, 1, 1, 2, 3]);
+        grouped.group_count = 4;
+        let [f, s] = split_axles(&grouped, 3, 7).expect("split");
+        assert_eq!((f.group_count, s.group_count), (2, 2), "groups kept on both sides");
+        assert_eq!(
+            (f.axle_groups[..3].to_vec(), s.axle_groups[..2].to_vec()),
+            (vec![0, 1, 1], vec![0, 1])
+        );
         let [f, s] = split_axles(&a, 3, 7).expect("split");
         assert_eq!((f.vehicle_index, f.axle_count, f.group_count), (1, 3, 3));
         assert_eq!(f.axle_offsets(), &[0.0, 4.0, 8.0]);

@@ -194,6 +194,7 @@ pub fn assert_same_records(what: &str, a: &[VehicleRecord], b: &[VehicleRecord],
             "{ctx}"
         );
         assert_eq!(x.is_group, y.is_group, "{ctx}");
+        assert_eq!(x.axle_groups, y.axle_groups, "{ctx}");
         assert_eq!(x.flags, y.flags, "{ctx}");
         for (name, p, q) in [
             ("entry_time_s", x.entry_time_s, y.entry_time_s),

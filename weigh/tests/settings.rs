@@ -9,7 +9,7 @@ const WEIGH: &str = r#"
 [weigh]
 tikhonov = 0.01
 signal_mode = "channels"
-unknowns = "groups"
+unknowns = "axles"
 interpolation = "cubic"
 noise_std_microstrain = 0.8
 max_condition_number = 500.0
@@ -31,7 +31,7 @@ fn settings_parse_validate_and_round_trip() {
     let site = Site::from_toml_str(&common::site_toml(WEIGH)).unwrap();
     let w = &site.weigh;
     assert_eq!(w.signal_mode, SignalMode::Channels);
-    assert_eq!(w.unknowns, Unknowns::Groups);
+    assert_eq!(w.unknowns, Unknowns::Axles);
     assert_eq!(w.interpolation, Interpolation::Cubic);
     assert_eq!(w.noise_std_microstrain, Some(0.8));
     assert_eq!(w.min_quiet_samples, WeighSettings::default().min_quiet_samples);
@@ -40,7 +40,9 @@ fn settings_parse_validate_and_round_trip() {
     let again = Site::from_toml_str(&site.to_toml_string().unwrap()).unwrap();
     assert_eq!(site, again);
     // Defaults when [weigh] is absent.
-    assert_eq!(common::site().weigh, WeighSettings::default());
+    let plain = Site::from_toml_str(&common::site_toml("")).unwrap();
+    assert_eq!(plain.weigh, WeighSettings::default());
+    assert_eq!(plain.weigh.unknowns, Unknowns::Groups);
 }
 
 fn err_of(extra: &str) -> String {

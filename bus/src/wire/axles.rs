@@ -81,9 +81,11 @@ pub struct AxlesRecord {
     pub axle_groups: [u8; MAX_AXLES],
     /// Number of axle groups.
     pub group_count: u32,
-    /// Bit `i` set: reported axle `i` is an unresolved axle group (tandem, tridem) standing at
-    /// the group's load-weighted, static-equivalent position (He et al. Eq. 17). Was the
-    /// zero `reserved0` before; 0 = every position is a single axle.
+    /// Bit `i` set: reported axle `i` belongs to an axle group closer than the VSSB resolution
+    /// (tandem, tridem): either an axle of it that the identification resolved (it shares its
+    /// `axle_groups` id with the group's other axles), or, alone in its group, the whole group
+    /// standing at its load-weighted, static-equivalent position (He et al. Eq. 17). Was the
+    /// zero `reserved0` before; 0 = no such group.
     pub unresolved_mask: u32,
     /// Quality figures.
     pub quality: AxleQuality,

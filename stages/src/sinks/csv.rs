@@ -1,7 +1,8 @@
 //! CSV: a header line of the [`VehicleRecord`] field names, one row per vehicle. Numbers in
 //! Rust's shortest round-trip form (`NaN`, `inf` included); lists (`axle_offsets_m`,
-//! `spacings_m`, `is_group`, `axle_weights_kn`) `;`-separated; `flags` `|`-separated;
-//! `reduced_chi2` empty when unknown.
+//! `spacings_m`, `is_group`, `axle_weights_kn`, `axle_groups`) `;`-separated; `flags`
+//! `|`-separated; `reduced_chi2` empty when unknown. Files written before `gap_end_s` or
+//! `axle_groups` existed (the last columns) are read with them empty.
 
 use std::fs::{File, OpenOptions};
 use std::path::{Path, PathBuf};
@@ -11,7 +12,7 @@ use crate::error::StageError;
 use crate::record::VehicleRecord;
 
 /// The columns, in order.
-pub const COLUMNS: [&str; 22] = [
+pub const COLUMNS: [&str; 23] = [
     "event_id",
     "vehicle_index",
     "event_start_sample",
@@ -34,6 +35,7 @@ pub const COLUMNS: [&str; 22] = [
     "flags",
     "class_code",
     "gap_end_s",
+    "axle_groups",
 ];
 
 fn list<T: ToString>(v: &[T]) -> String {
@@ -41,7 +43,7 @@ fn list<T: ToString>(v: &[T]) -> String {
 }
 
 /// One record as CSV cells.
-pub fn row(r: &VehicleRecord) -> [String; 22] {
+pub fn row(r: &VehicleRecord) -> [String; 23] {
     [
         r.event_id.to_string(),
         r.vehicle_index.to_string(),
@@ -65,6 +67,7 @@ pub fn row(r: &VehicleRecord) -> [String; 22] {
         r.flags.join("|"),
         r.class_code.to_string(),
         r.gap_end_s.map_or(String::new(), |t| t.to_string()),
+        list(&r.axle_groups),
     ]
 }
 
@@ -128,8 +131,8 @@ where
 
 /// One CSV row back as a record.
 pub fn parse_row(cells: &::csv::StringRecord, line: u64) -> Result<VehicleRecord, String> {
-    // A file written before `gap_end_s` existed has one column less.
-    if cells.len() != COLUMNS.len() && cells.len() != COLUMNS.len() - 1 {
+    // A file written before `gap_end_s` (or `axle_groups`) existed has two (one) columns less.
+    if !(COLUMNS.len() - 2..=COLUMNS.len()).contains(&cells.len()) {
         return Err(format!("line {line}: {} columns, expected {}", cells.len(), COLUMNS.len()));
     }
     let c = |i: usize| &cells[i];
@@ -162,6 +165,10 @@ pub fn parse_row(cells: &::csv::StringRecord, line: u64) -> Result<VehicleRecord
         gap_end_s: match cells.get(21) {
             None | Some("") => None,
             Some(t) => Some(parse(t, COLUMNS[21], line)?),
+        },
+        axle_groups: match cells.get(22) {
+            None => Vec::new(),
+            Some(t) => parse_list(t, COLUMNS[22], line)?,
         },
     })
 }

@@ -37,7 +37,8 @@ CREATE TABLE IF NOT EXISTS vehicle (
     fit_residual_rel REAL,
     flags TEXT NOT NULL,
     class_code INTEGER NOT NULL DEFAULT 0,
-    gap_end_s REAL
+    gap_end_s REAL,
+    axle_groups TEXT NOT NULL DEFAULT '[]'
 );
 ";
 
@@ -75,8 +76,12 @@ impl SqliteSink {
         conn.pragma_update(None, "synchronous", "NORMAL").map_err(err)?;
         conn.execute_batch(SCHEMA).map_err(err)?;
         // A database written before a column existed gains it (class 0 = unclassified; no
-        // gap end = a vehicle).
-        for (name, decl) in [("class_code", "INTEGER NOT NULL DEFAULT 0"), ("gap_end_s", "REAL")] {
+        // gap end = a vehicle; no group indices = every position its own group).
+        for (name, decl) in [
+            ("class_code", "INTEGER NOT NULL DEFAULT 0"),
+            ("gap_end_s", "REAL"),
+            ("axle_groups", "TEXT NOT NULL DEFAULT '[]'"),
+        ] {
             let has: i64 = conn
                 .query_row(
                     "SELECT count(*) FROM pragma_table_info('vehicle') WHERE name = ?1",
@@ -124,9 +129,9 @@ impl RecordSink for SqliteSink {
                  lane, speed_mps, accel_mps2, axle_count, axle_offsets_m, spacings_m, is_group,
                  axle_weights_kn, gvw_kn, residual_rms_microstrain, reduced_chi2,
                  condition_number, cutoff_hz, vssb_speed_rms_rel, fit_residual_rel, flags,
-                 class_code, gap_end_s)
+                 class_code, gap_end_s, axle_groups)
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                 ?17, ?18, ?19, ?20, ?21, ?22)",
+                 ?17, ?18, ?19, ?20, ?21, ?22, ?23)",
             )
             .map_err(err)?;
         st.execute(params![
@@ -152,6 +157,7 @@ impl RecordSink for SqliteSink {
             json(&r.flags),
             r.class_code,
             r.gap_end_s.map(real),
+            json(&r.axle_groups),
         ])
         .map_err(err)?;
         Ok(())
@@ -179,14 +185,14 @@ pub fn read(path: &Path) -> Result<Vec<VehicleRecord>, StageError> {
             "SELECT event_id, vehicle_index, event_start_sample, entry_time_s, lane, speed_mps,
              accel_mps2, axle_count, axle_offsets_m, spacings_m, is_group, axle_weights_kn,
              gvw_kn, residual_rms_microstrain, reduced_chi2, condition_number, cutoff_hz,
-             vssb_speed_rms_rel, fit_residual_rel, flags, class_code, gap_end_s FROM vehicle
-             ORDER BY id",
+             vssb_speed_rms_rel, fit_residual_rel, flags, class_code, gap_end_s, axle_groups
+             FROM vehicle ORDER BY id",
         )
         .map_err(err)?;
     let rows = st
         .query_map([], |row| {
-            let mut vals = Vec::with_capacity(22);
-            for i in 0..22 {
+            let mut vals = Vec::with_capacity(23);
+            for i in 0..23 {
                 vals.push(row.get::<_, rusqlite::types::Value>(i)?);
             }
             Ok(vals)
@@ -246,6 +252,7 @@ fn decode(vals: Vec<rusqlite::types::Value>) -> Result<VehicleRecord, String> {
             Value::Null => None,
             v => Some(from_value(v, "gap_end_s")?),
         },
+        axle_groups: js(text(next()?, "axle_groups")?, "axle_groups")?,
     })
 }
 

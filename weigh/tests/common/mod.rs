@@ -36,8 +36,12 @@ section = { elastic_modulus_pa = 30.0e9, inertia_m4 = 0.2, y_bottom_m = 0.6 }
     s + extra
 }
 
+/// The test site, solving one weight per axle (`weigh.unknowns = "axles"`): the synthetic
+/// trucks' group axles carry unequal weights that the tests recover one by one.
 pub fn site() -> Site {
-    Site::from_toml_str(&site_toml("")).expect("test site is valid")
+    let mut s = Site::from_toml_str(&site_toml("")).expect("test site is valid");
+    s.weigh.unknowns = bwim_site::Unknowns::Axles;
+    s
 }
 
 /// Lateral share of each girder (1..4) for a load in lane 1 or 2 (sums to 1).
