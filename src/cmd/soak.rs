@@ -411,6 +411,13 @@ pub fn run(args: &Args) -> Result<()> {
     {
         eprintln!("bwim soak: could not remove the raw log {}: {e}", dir.display());
     }
+    // A run directory of its own making holds only the site files now: it goes too.
+    if args.run_dir.is_none()
+        && !args.keep_raw_log
+        && let Err(e) = std::fs::remove_dir_all(&run_dir)
+    {
+        eprintln!("bwim soak: could not remove {}: {e}", run_dir.display());
+    }
     let report = report?;
     let wall = t0.elapsed().as_secs_f64();
     let shm_left = cleanup::leftovers(&prefix).len();
