@@ -26,9 +26,11 @@ pub struct ClassifySettings {
     /// `table` (and then cleared); not together with `table`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub table_file: Option<String>,
-    /// Split a vehicle that no class matches into two that the table both classifies (a
-    /// truck following another closer than `identify.max_axle_spacing_m` is read as one with
-    /// the axles of both); see `bwim_stages::split`. Default on; without a table, nothing.
+    /// Split a vehicle that no class matches by its spacings (unclassified, or classified by a
+    /// rule on the axle count alone) into two that the table both classifies by their spacings
+    /// (a truck following another closer than `identify.max_axle_spacing_m` is read as one
+    /// with the axles of both); see `bwim_stages::split`. Default on; without a table,
+    /// nothing.
     pub split_unclassified: bool,
 }
 

@@ -268,8 +268,9 @@ impl WeighStep {
                 flags.extend(w.flags.iter().map(flag_text));
                 if let Some(Cut { axles, spacing_m }) = cut {
                     flags.push(format!(
-                        "split: read as one vehicle of {axles} axles that no class matches, split \
-                         at the {spacing_m:.2} m spacing into two classified vehicles"
+                        "split: read as one vehicle of {axles} axles that no class matches by its \
+                         spacings, split at the {spacing_m:.2} m spacing into two classified \
+                         vehicles"
                     ));
                 }
                 if a.flags & axle_flags::SPEED_UNCERTAIN != 0 {

@@ -4,9 +4,10 @@
 //! spacing (`identify.max_axle_spacing_m`, 15 m) is read as one vehicle with the axles of
 //! both. Weighing is not affected (Moses weighs axles: two vehicles at one speed are the same
 //! axles at the same positions), but the record is one vehicle of an axle pattern that no
-//! class of the site's table matches. When `classify.split_unclassified` is on, such a
-//! vehicle is split at the spacing that leaves two vehicles of at least two axles each which
-//! the table both classifies with their own weights; among several such spacings the longest
+//! class of the site's table matches, or only a rule on the axle count alone (FHWA's class
+//! 13, seven or more axles: [`read_by_spacings`]). When `classify.split_unclassified` is on,
+//! such a vehicle is split at the spacing that leaves two vehicles of at least two axles each
+//! which the table both classifies by their spacings, with their own weights; among several such spacings the longest
 //! (the gap between two vehicles includes both overhangs; an unresolved axle group is one
 //! position, and no cut falls inside a group of resolved axles either). A vehicle some class matches is never split: a
 //! follower whose axle
@@ -21,8 +22,6 @@ use bwim_bus::{AxlesRecord, MAX_AXLES, axle_flags};
 use bwim_classify::ClassTable;
 use bwim_weigh::{WeighFlag, WeighResult};
 
-use crate::process::class_code;
-
 /// Where to split a vehicle of these spacings (m), axle weights (kN) and axle group indices
 /// (one per axle, as [`AxlesRecord::axle_groups`]; empty: every axle its own group): the
 /// index of the first axle of the second vehicle, never inside a group, or `None`.
@@ -36,11 +35,10 @@ pub fn split_point(
     if n < 4 || spacings.len() + 1 != n {
         return None;
     }
-    let gvw: f64 = weights.iter().sum();
-    if class_code(table, spacings, weights, gvw) != 0 {
+    if read_by_spacings(table, spacings, weights) {
         return None;
     }
-    let classified = |s: &[f64], w: &[f64]| class_code(table, s, w, w.iter().sum()) != 0;
+    let classified = |s: &[f64], w: &[f64]| read_by_spacings(table, s, w);
     let between_groups = |k: usize| groups.len() != n || groups[k] != groups[k - 1];
     (2..=n - 2)
         .filter(|&k| {
@@ -49,6 +47,16 @@ pub fn split_point(
                 && classified(&spacings[k..], &weights[k..])
         })
         .max_by(|&a, &b| spacings[a - 1].total_cmp(&spacings[b - 1]))
+}
+
+/// Whether `table` classifies a vehicle of these spacings (m) and axle weights (kN) by a rule
+/// that looks at its spacings or length: a rule on the axle count alone (FHWA's class 13,
+/// "seven or more axles") holds any two vehicles of enough axles read as one, so it is no
+/// evidence against a split.
+pub fn read_by_spacings(table: &ClassTable, spacings: &[f64], weights: &[f64]) -> bool {
+    let gvw: f64 = weights.iter().sum();
+    let v = bwim_classify::VehicleAxles::new(spacings).with_axle_weights(weights).with_gvw(gvw);
+    table.matching_rule(&v).is_some_and(|(_, r)| r.spacings_m.is_some() || r.length_m.is_some())
 }
 
 /// `a` cut before axle `k` into two vehicles, the second with vehicle index `index`; `None`
@@ -131,6 +139,7 @@ pub fn split_weights(w: &WeighResult, k: usize) -> [WeighResult; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::process::class_code;
     use bwim_weigh::SignalsUsed;
 
     const HS20: [f64; 3] = [35.6, 142.3, 142.3];
@@ -157,6 +166,13 @@ mod tests {
         let semi = [50.0, 80.0, 80.0, 80.0, 80.0];
         assert_ne!(class_code(&t, &[3.0, 5.065, 1.1, 1.1], &semi, 370.0), 0);
         assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi, &[0, 1, 2, 2, 2]), None);
+        // A 2S3 semi with an HS20 7.5 m behind: eight axles, class 13 by the axle count alone
+        // (no evidence against two vehicles), split at the gap, not inside the tridem.
+        let s8 = [3.0, 5.065, 1.1, 1.1, 7.5, 4.27, 4.27];
+        let w8: Vec<f64> = semi.iter().chain(&HS20).copied().collect();
+        assert_eq!(class_code(&t, &s8, &w8, w8.iter().sum()), 13);
+        assert!(!read_by_spacings(&t, &s8, &w8));
+        assert_eq!(split_point(&t, &s8, &w8, &[0, 1, 2, 2, 2, 3, 4, 5]), Some(5));
         // Lengths that do not agree: no split.
         assert_eq!(split_point(&t, &[4.27], &w, &[]), None);
     }
