@@ -19,7 +19,8 @@
 //!   calibration truck's speed is measured independently in practice). With
 //!   `--identified-speed` bwim's own identification of the event gives the speed,
 //!   acceleration and entry time (the identified vehicle in the truth's lane; if its first
-//!   reported position is an unresolved group, shifted to the front axle), and the truth gives
+//!   reported position stands for a whole axle group, shifted to the front axle), and the
+//!   truth gives
 //!   only the axle offsets and loads.
 //! - **Signal**: the event window low-passed as the weighing stage sees it (`--signal
 //!   filtered`, default: the line then matches what Moses fits) or the baseline-removed raw
@@ -163,8 +164,16 @@ fn identified_vehicle(
             found.len()
         );
     };
-    // The first reported position stands at the first group's load-weighted offset.
-    let g0 = truth.group_equivalents().first().map_or(0.0, |g| g.offset_m);
+    // A first reported position that stands for a whole group (flagged, alone in its group)
+    // is at that group's load-weighted offset; a group read axle by axle starts at its first
+    // axle.
+    let whole_first_group =
+        v.groups.first().is_some_and(|g| g.len() == 1) && v.is_group.first() == Some(&true);
+    let g0 = if whole_first_group {
+        truth.group_equivalents().first().map_or(0.0, |g| g.offset_m)
+    } else {
+        0.0
+    };
     let g0 = if g0.is_finite() { g0 } else { 0.0 };
     Ok(VehicleAxles {
         speed_mps: v.speed_mps - v.accel_mps2 * g0 / v.speed_mps,

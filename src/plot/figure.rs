@@ -5,7 +5,8 @@
 //! 2. the same after the event's zero-phase low-pass;
 //! 3. per lane, the isolated strain of each VSSB of its chain (Eq. 13), with each identified
 //!    axle position's passage time over each VSSB centre marked (a dashed line and a dot in the
-//!    VSSB's colour, labelled A1, A2, …; `G` marks an unresolved group);
+//!    VSSB's colour, labelled A1, A2, …; `G` marks an axle of a group closer than the VSSB
+//!    resolution, or a whole such group read as one position);
 //! 4. per lane with a vehicle, the measured (filtered) weighing signal, the Moses fit rebuilt
 //!    from the weights ([`super::fitted`]) and their difference.
 //!
@@ -142,12 +143,17 @@ fn caption(a: &EventAnalysis, site: &Site, title: &str) -> Vec<CaptionLine> {
         Ok(vehicles) => {
             let weights = a.weights.as_ref().ok();
             for (j, v) in vehicles.iter().enumerate() {
+                // Groups of closely spaced axles: "A3–A5" when read axle by axle, "A3" when a
+                // flagged position stands for the whole group.
                 let groups: Vec<String> = v
-                    .is_group
+                    .groups
                     .iter()
-                    .enumerate()
-                    .filter(|(_, g)| **g)
-                    .map(|(i, _)| format!("A{}", i + 1))
+                    .filter(|g| g.iter().any(|&p| v.is_group.get(p).copied().unwrap_or(false)))
+                    .map(|g| match (g.first(), g.last()) {
+                        (Some(a), Some(b)) if a != b => format!("A{}–A{} one group", a + 1, b + 1),
+                        (Some(a), _) => format!("A{} unresolved group", a + 1),
+                        _ => String::new(),
+                    })
                     .collect();
                 let mut s = format!(
                     "Vehicle {}: lane {}, speed {:.2} m/s ({:.1} km/h), accel {:.2} m/s², enters the bridge at {:.3} s; {} axle position(s)",
@@ -163,11 +169,7 @@ fn caption(a: &EventAnalysis, site: &Site, title: &str) -> Vec<CaptionLine> {
                     s += &format!(", spacings {} m", fmt_list(&v.spacings_m, 2));
                 }
                 if !groups.is_empty() {
-                    s += &format!(
-                        " ({} unresolved group{})",
-                        groups.join(", "),
-                        if groups.len() > 1 { "s" } else { "" }
-                    );
+                    s += &format!(" ({})", groups.join(", "));
                 }
                 if let Some(w) = weights.and_then(|w| w.get(j)) {
                     s += &format!(
@@ -556,7 +558,7 @@ pub fn draw<DB: DrawingBackend>(
                 width: 1,
                 dashed: false,
                 marker: false,
-                label: "(A3 G: unresolved group)".into(),
+                label: "(A3 G: axle of a closely spaced group)".into(),
             });
         }
         draw_legend(&l, &entries)?;
