@@ -819,7 +819,8 @@ impl Identifier {
                                 })
                             })
                         });
-                        let ok = f.criterion(pen) < best.criterion(pen)
+                        let gpen = s.group_split_penalty;
+                        let ok = f.criterion(gpen) < best.criterion(gpen)
                             && m2.len() == members.len()
                             && !near_interferer
                             && m2[p]

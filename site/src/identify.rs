@@ -171,6 +171,11 @@ pub struct IdentifySettings {
     /// the load (within ±20 % on a loaded truck); a sub-axle far lighter than its neighbour is
     /// the fit absorbing a misfit of one axle's response. Default 0.4.
     pub group_axle_min_load_ratio: f64,
+    /// Multiplier of the BIC penalty in the test that splits a reported position into two
+    /// sub-axles (`group_split_test`); `order_penalty` is the one for the axle count. Default 1.
+    /// (Measured, `identify/NOTES.md` session 9: 0.5 reads more tridems whole at 5 % noise but
+    /// moves single-truck speeds and weights on rough roads.)
+    pub group_split_penalty: f64,
 }
 
 impl Default for IdentifySettings {
@@ -210,6 +215,7 @@ impl Default for IdentifySettings {
             influence_lines_transfer_force: true,
             report_group_axles: true,
             group_axle_min_load_ratio: 0.4,
+            group_split_penalty: 1.0,
         }
     }
 }
@@ -258,6 +264,7 @@ impl IdentifySettings {
             ("detect_cycles", self.detect_cycles),
             ("detect_noise_sigmas", self.detect_noise_sigmas),
             ("order_penalty", self.order_penalty),
+            ("group_split_penalty", self.group_split_penalty),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
