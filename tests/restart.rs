@@ -158,22 +158,34 @@ fn a_filter_killed_mid_stream_reports_the_span_it_missed_as_a_gap() {
                 assert!(g.flags.iter().any(|f| f.contains("filter stage was down")), "{g:?}");
             }
         }
-        // Every vehicle of the clean run is a record of this one (same entry time, axles and
-        // lane) or overlaps a reported gap (its event window: the vehicle's entry ± 6 s).
+        // Every vehicle of the clean run is a record of this one (same entry time, axle groups
+        // and lane) or overlaps a reported gap (its event window: the vehicle's entry ± 6 s).
+        // Groups, not axles: after the restart the events' windows are not the clean run's,
+        // and how many axles of a tandem or tridem the sub-axle fit reads can change with the
+        // window; the groups it reads them in do not.
         let found = vehicles(&got);
         for v in &clean {
             let matched = found.iter().any(|r| {
                 (r.entry_time_s - v.entry_time_s).abs() < 0.25
-                    && r.axle_count == v.axle_count
+                    && r.groups().len() == v.groups().len()
                     && r.lane == v.lane
             });
             let in_gap =
                 gaps.iter().any(|(a, b)| v.entry_time_s > a - 6.0 && v.entry_time_s < b + 6.0);
+            let near: Vec<(f64, u32, usize, usize)> = found
+                .iter()
+                .filter(|r| (r.entry_time_s - v.entry_time_s).abs() < 2.0)
+                .map(|r| (r.entry_time_s, r.lane, r.axle_count, r.groups().len()))
+                .collect();
             assert!(
                 matched || in_gap,
-                "vehicle at {:.2} s (event {}) neither recorded nor in a gap {gaps:?}",
+                "vehicle at {:.2} s (event {}, lane {}, {} axles in {} groups) neither recorded \
+                 nor in a gap {gaps:?}; records within 2 s (entry, lane, axles, groups): {near:?}",
                 v.entry_time_s,
-                v.event_id
+                v.event_id,
+                v.lane,
+                v.axle_count,
+                v.groups().len()
             );
         }
     });
