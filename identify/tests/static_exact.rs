@@ -95,7 +95,11 @@ fn three_axle_exact() {
 #[test]
 fn five_axle_reads_five_axles_with_the_tridem_as_one_group() {
     for v in [10.0, 20.0, 30.0] {
-        for (blocks, tol) in [(Some(0.0), EVERY_SAMPLE), (None, BLOCK_MEAN)] {
+        // Inside the tridem the block means' sampling error weighs more (sub-axles 1.1 m
+        // apart): measured ≤ 6.4e-4 relative at 30 m/s, so 1e-3 there.
+        for (blocks, tol, tol_group) in
+            [(Some(0.0), EVERY_SAMPLE, EVERY_SAMPLE), (None, BLOCK_MEAN, 1e-3)]
+        {
             let out = run_with(Beam::Simple(20.0), &XS, Truck::five_axle(), v, blocks);
             assert_eq!(out.len(), 1);
             let r = &out[0];
@@ -105,7 +109,7 @@ fn five_axle_reads_five_axles_with_the_tridem_as_one_group() {
             assert!((r.speed_mps - v).abs() / v < tol, "speed {}", r.speed_mps);
             assert!((r.spacings_m[0] - 3.0).abs() / 3.0 < tol, "{:?}", r.spacings_m);
             for (k, exp) in [(1, 5.065), (2, 1.1), (3, 1.1)] {
-                assert!((r.spacings_m[k] - exp).abs() < 0.05, "{:?}", r.spacings_m);
+                assert!((r.spacings_m[k] - exp).abs() / exp < tol_group, "{:?}", r.spacings_m);
             }
             let eq = r.group_equivalent_spacings_m();
             assert!((eq[1] - 6.165).abs() / 6.165 < tol, "{eq:?}");

@@ -20,8 +20,7 @@
 //!   `--identified-speed` bwim's own identification of the event gives the speed,
 //!   acceleration and entry time (the identified vehicle in the truth's lane; if its first
 //!   reported position stands for a whole axle group, shifted to the front axle), and the
-//!   truth gives
-//!   only the axle offsets and loads.
+//!   truth gives only the axle offsets and loads.
 //! - **Signal**: the event window low-passed as the weighing stage sees it (`--signal
 //!   filtered`, default: the line then matches what Moses fits) or the baseline-removed raw
 //!   window (`--signal raw`).

@@ -37,7 +37,7 @@ use crate::event_window::{
     end_of_stream_header, event_header, gap_header, lowpass_for, wire_value,
 };
 use crate::heap::HeapTrim;
-use crate::linger::{DEFAULT_LINGER, linger_serving};
+use crate::linger::linger_after_end;
 use crate::silence::Silence;
 use crate::{log_info, log_warn};
 
@@ -450,15 +450,7 @@ where
     };
     ready();
     // After the end of stream: keep the ports until the readers of event are gone.
-    let linger = || {
-        linger_serving(
-            &node,
-            || ev.subscriber_count(),
-            || output.serve_history(),
-            || false,
-            DEFAULT_LINGER,
-        )
-    };
+    let linger = || linger_after_end(&node, || ev.subscriber_count(), || output.serve_history());
     if let Some(end) = ended_at {
         state.end_without_input(end, &output);
         linger();

@@ -26,7 +26,7 @@ use crate::convert::{end_of_stream_axles, is_vehicle, no_vehicle_record, not_rec
 use crate::error::StageError;
 use crate::event_window::EventView;
 use crate::heap::HeapTrim;
-use crate::linger::{DEFAULT_LINGER, linger_serving};
+use crate::linger::linger_after_end;
 use crate::process::IdentifyStep;
 use crate::silence::{ENDED_INPUT_QUIET, Silence};
 use crate::{log_debug, log_info, log_warn};
@@ -284,13 +284,7 @@ where
     };
     let state = state.into_inner();
     if state.report.end_of_stream {
-        linger_serving(
-            &node,
-            || ax.subscriber_count(),
-            || output.serve_history(),
-            || false,
-            DEFAULT_LINGER,
-        );
+        linger_after_end(&node, || ax.subscriber_count(), || output.serve_history());
     }
     let mut report = state.report.clone();
     report.exit = Some(exit);

@@ -24,6 +24,17 @@ pub fn linger<S: Service>(node: &Node<S>, subscribers: impl Fn() -> usize, max: 
     linger_serving(node, subscribers, || {}, || false, max)
 }
 
+/// What a stage does after its end of stream: [`linger_serving`] its readers for up to
+/// [`DEFAULT_LINGER`], serving history to restarted ones, with nothing to abort it but a
+/// termination.
+pub fn linger_after_end<S: Service>(
+    node: &Node<S>,
+    subscribers: impl Fn() -> usize,
+    serve: impl Fn(),
+) -> bool {
+    linger_serving(node, subscribers, serve, || false, DEFAULT_LINGER)
+}
+
 /// [`linger`], calling `serve` every 100 ms (a reader restarted after a crash then gets the
 /// service's history: iceoryx2 delivers it on the publisher's `update_connections`, which
 /// `serve` calls, then notifies), and giving up as soon as `abort()` is true (a thread of an

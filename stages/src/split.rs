@@ -7,11 +7,11 @@
 //! class of the site's table matches, or only a rule on the axle count alone (FHWA's class
 //! 13, seven or more axles: [`read_by_spacings`]). When `classify.split_unclassified` is on,
 //! such a vehicle is split at the spacing that leaves two vehicles of at least two axles each
-//! which the table both classifies by their spacings, with their own weights; among several such spacings the longest
-//! (the gap between two vehicles includes both overhangs; an unresolved axle group is one
-//! position, and no cut falls inside a group of resolved axles either). A vehicle some class matches is never split: a
-//! follower whose axle
-//! pattern, with its leader's, is a plausible vehicle stays merged (the classes cannot tell).
+//! which the table both classifies by their spacings, with their own weights; among several
+//! such spacings the longest (the gap between two vehicles includes both overhangs; no cut
+//! falls inside an axle group, read as one position or axle by axle). A vehicle some class
+//! matches by its spacings is never split: a follower whose axle pattern, with its leader's,
+//! is a plausible vehicle stays merged (the classes cannot tell).
 //!
 //! The second vehicle's kinematics follow the first's trajectory: with s(τ) = v·τ + a/2·τ²
 //! the distance the first axle travelled since it entered at t0, the follower's front axle
