@@ -143,6 +143,33 @@ impl FitResult {
         let rss = self.rss.max(1e-14 * self.tss).max(1e-300);
         n * (rss / n).ln() + penalty * self.n_params as f64 * (n * self.block as f64).ln()
     }
+
+    /// [`Self::criterion`] with the likelihood term counting `rows` independent rows instead
+    /// of N (see [`Self::effective_rows`]); the penalty still counts the window's samples.
+    pub fn criterion_with_rows(&self, penalty: f64, rows: f64) -> f64 {
+        let n = self.n as f64;
+        let rss = self.rss.max(1e-14 * self.tss).max(1e-300);
+        rows * (rss / n).ln() + penalty * self.n_params as f64 * (n * self.block as f64).ln()
+    }
+
+    /// Autocorrelation of the residual rows at `lag`, pooled over the signals
+    /// (Σ r_i·r_{i+lag} / Σ r_i², each signal's rows in order); 0 for an empty residual.
+    pub fn residual_autocorrelation(&self, lag: usize) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for r in &self.residual {
+            num += r.iter().zip(r.iter().skip(lag)).map(|(a, b)| a * b).sum::<f64>();
+            den += r.iter().map(|x| x * x).sum::<f64>();
+        }
+        if den > 0.0 { num / den } else { 0.0 }
+    }
+
+    /// Effective number of independent residual rows, N·(1 − ρ)/(1 + ρ), ρ the lag-1
+    /// autocorrelation of the residual rows clamped to [0, 0.99] (the variance of the mean of
+    /// an AR(1) sequence; a negative ρ is not credited with more rows than N).
+    pub fn effective_rows(&self) -> f64 {
+        let rho = self.residual_autocorrelation(1).clamp(0.0, 0.99);
+        self.n as f64 * (1.0 - rho) / (1.0 + rho)
+    }
 }
 
 struct Columns {
@@ -697,6 +724,47 @@ fn independent_columns(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn result_with(residual: Vec<Vec<f64>>) -> FitResult {
+        let n = residual.iter().map(Vec::len).sum();
+        let rss = residual.iter().flatten().map(|x| x * x).sum();
+        FitResult {
+            vehicles: Vec::new(),
+            amplitudes: Vec::new(),
+            amplitude_se: Vec::new(),
+            v_se: Vec::new(),
+            tau_se: Vec::new(),
+            rss,
+            n,
+            n_params: 3,
+            tss: 100.0,
+            residual,
+            t0: 0.0,
+            row_rate_hz: 100.0,
+            block: 4,
+        }
+    }
+
+    #[test]
+    fn effective_rows_follow_the_residuals_lag_one_correlation() {
+        // A constant residual of 4 rows: ρ1 = 3/4, N·(1 − ρ)/(1 + ρ) = 4/7.
+        let f = result_with(vec![vec![1.0; 4]]);
+        assert!((f.residual_autocorrelation(1) - 0.75).abs() < 1e-15);
+        assert!((f.effective_rows() - 4.0 / 7.0).abs() < 1e-12);
+        // Pooled over signals, never across them: two signals [1, 2] and [3, −1]:
+        // (1·2 + 3·(−1)) / (1 + 4 + 9 + 1) = −1/15, clamped to 0: N rows.
+        let g = result_with(vec![vec![1.0, 2.0], vec![3.0, -1.0]]);
+        assert!((g.residual_autocorrelation(1) + 1.0 / 15.0).abs() < 1e-15);
+        assert_eq!(g.effective_rows(), 4.0);
+        // With N rows the criterion is the plain one; fewer rows weigh the likelihood less.
+        let n = g.n as f64;
+        assert_eq!(g.criterion_with_rows(1.0, n), g.criterion(1.0));
+        let lik = n * (g.rss / n).ln();
+        let pen = 3.0 * (n * 4.0).ln();
+        assert!((g.criterion_with_rows(0.5, 2.0) - (0.5 * lik + 0.5 * pen)).abs() < 1e-12);
+        // An empty residual has no correlation.
+        assert_eq!(result_with(vec![Vec::new()]).residual_autocorrelation(1), 0.0);
+    }
 
     #[test]
     fn dependent_fixed_columns_are_given_up_and_dependent_fitted_ones_refuse() {

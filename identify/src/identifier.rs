@@ -764,16 +764,30 @@ impl Identifier {
                 _ => break,
             }
         }
-        // Add: the residual's matched filter for one more axle.
+        // Add: the residual's matched filter for one more axle. One that ends closer than the
+        // VSSB resolution to another is a sub-axle of that position: it passes the group
+        // split's test (`group_split_penalty`, the effective rows, a plausible group) instead.
+        let res = self.group_spacing(ci);
+        let added = |f: &FitResult, base: &FitResult, k: usize| {
+            let fv = &f.vehicles[0];
+            let members = group_members(fv, res);
+            let Some(g) = members.iter().find(|g| g.contains(&k)) else { return false };
+            if g.len() == 1 {
+                return f.criterion(pen) < base.criterion(pen);
+            }
+            self.split_wins(f, base)
+                && (!s.report_group_axles || self.plausible_group(fv, &f.amplitudes[0], g))
+        };
         while best.vehicles[0].taus.len() < s.max_axles {
             let veh = best.vehicles[0].clone();
             let Some(t_new) = self.matched_filter_peak(ci, &best, &veh) else { break };
             let mut cand = veh.clone();
             cand.taus.push(t_new);
             cand.taus.sort_by(f64::total_cmp);
+            let k = cand.taus.iter().position(|t| *t == t_new).unwrap_or(0);
             match fit(&cand) {
                 Some(f)
-                    if f.criterion(pen) < best.criterion(pen)
+                    if added(&f, &best, k)
                         && f.amplitudes[0].iter().all(|a| {
                             *a > s.min_relative_axle_load
                                 * f.amplitudes[0].iter().fold(0.0, |m: f64, x| m.max(*x))
@@ -790,21 +804,25 @@ impl Identifier {
         }
         // Groups: consecutive fitted axles closer than the VSSB resolution are one position;
         // each position is then tested for unresolved sub-axles by splitting its fitted axles.
-        let res = self.group_spacing(ci);
         let mut members = group_members(&best.vehicles[0], res);
         if s.group_split_test {
             let mut p = 0;
             while p < members.len() {
                 let mut accepted = false;
                 if members[p].len() < 4 {
-                    for &i in &members[p].clone() {
-                        let veh = &best.vehicles[0];
-                        let d0 = 0.25 * res / veh.v;
-                        let mut cand = veh.clone();
-                        let t = cand.taus[i];
-                        cand.taus[i] = t - d0;
-                        cand.taus.insert(i + 1, t + d0);
-                        let Some(f) = fit(&cand) else { continue };
+                    for mut cand in split_candidates(&best.vehicles[0], &members[p], res) {
+                        // Judged at the vehicle's fitted speed: a sub-axle may not buy its
+                        // gain with a speed change (that is the misfit of bounce or of
+                        // roughness being absorbed); an accepted split is then refitted with
+                        // the speed free.
+                        cand.speed_free = false;
+                        let Some(judged) = fit(&cand) else { continue };
+                        if !self.split_wins(&judged, &best) {
+                            continue;
+                        }
+                        let mut free = judged.vehicles[0].clone();
+                        free.speed_free = true;
+                        let Some(f) = fit(&free) else { continue };
                         let m2 = group_members(&f.vehicles[0], res);
                         let fv = &f.vehicles[0];
                         let total: f64 =
@@ -819,13 +837,13 @@ impl Identifier {
                                 })
                             })
                         });
-                        let gpen = s.group_split_penalty;
-                        let ok = f.criterion(gpen) < best.criterion(gpen)
-                            && m2.len() == members.len()
+                        let ok = m2.len() == members.len()
                             && !near_interferer
                             && m2[p]
                                 .iter()
                                 .all(|&k| f.amplitudes[0][k] > s.min_relative_axle_load * total)
+                            && (!s.report_group_axles
+                                || self.plausible_group(fv, &f.amplitudes[0], &m2[p]))
                             && fv.taus.windows(2).all(|w| w[1] > w[0]);
                         if ok {
                             best = f;
@@ -841,6 +859,16 @@ impl Identifier {
             }
         }
         Some((best, members))
+    }
+
+    /// Whether `split`, `base` with one more sub-axle in a position, beats it by the group
+    /// split's criterion: `group_split_penalty`, and the likelihood over `base`'s effective
+    /// residual rows with `group_split_effective_rows`.
+    fn split_wins(&self, split: &FitResult, base: &FitResult) -> bool {
+        let s = &self.settings;
+        let rows = if s.group_split_effective_rows { base.effective_rows() } else { base.n as f64 };
+        split.criterion_with_rows(s.group_split_penalty, rows)
+            < base.criterion_with_rows(s.group_split_penalty, rows)
     }
 
     /// Spacing below which consecutive axles are one reported position (m).
@@ -1188,6 +1216,23 @@ fn group_members(veh: &VehicleModel, res: f64) -> Vec<Vec<usize>> {
         }
     }
     out
+}
+
+/// Candidate models with one more axle in the position of fitted axles `group`: each of its
+/// axles split in two, ±res/4 about its time. (Re-spreading a group read as two axles into
+/// three at its mean spacing was tried as well: it changed no case of the 5-axle matrix.)
+fn split_candidates(veh: &VehicleModel, group: &[usize], res: f64) -> Vec<VehicleModel> {
+    let d0 = 0.25 * res / veh.v;
+    group
+        .iter()
+        .map(|&i| {
+            let mut cand = veh.clone();
+            let t = cand.taus[i];
+            cand.taus[i] = t - d0;
+            cand.taus.insert(i + 1, t + d0);
+            cand
+        })
+        .collect()
 }
 
 /// The largest ratio of another chain's summed amplitudes of `axles` to chain `c`'s.

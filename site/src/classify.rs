@@ -32,6 +32,13 @@ pub struct ClassifySettings {
     /// with the axles of both); see `bwim_stages::split`. Default on; without a table,
     /// nothing.
     pub split_unclassified: bool,
+    /// The split never cuts at a spacing shorter than this (m): between the last axle of one
+    /// vehicle and the first of the next lie the leader's rear overhang, the gap between them
+    /// and the follower's front overhang (for two cars nose to tail at a standstill already
+    /// about 0.5 + 1 + 0.8 m). A spurious extra axle that a class table reads as a vehicle of
+    /// its own (FHWA's class 1, a motorcycle) then stays part of its vehicle. Non-negative.
+    /// Default 3 m.
+    pub split_min_gap_m: f64,
 }
 
 impl Default for ClassifySettings {
@@ -41,6 +48,7 @@ impl Default for ClassifySettings {
             table: None,
             table_file: None,
             split_unclassified: true,
+            split_min_gap_m: 3.0,
         }
     }
 }
@@ -52,6 +60,12 @@ impl ClassifySettings {
             return Err(SiteError::invalid(
                 "classify.scheme",
                 format!("unknown scheme {:?}; one of {}", self.scheme, CLASS_SCHEMES.join(", ")),
+            ));
+        }
+        if !(self.split_min_gap_m.is_finite() && self.split_min_gap_m >= 0.0) {
+            return Err(SiteError::invalid(
+                "classify.split_min_gap_m",
+                format!("must be a non-negative length, got {}", self.split_min_gap_m),
             ));
         }
         Ok(())

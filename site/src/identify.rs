@@ -171,11 +171,18 @@ pub struct IdentifySettings {
     /// the load (within ±20 % on a loaded truck); a sub-axle far lighter than its neighbour is
     /// the fit absorbing a misfit of one axle's response. Default 0.4.
     pub group_axle_min_load_ratio: f64,
-    /// Multiplier of the BIC penalty in the test that splits a reported position into two
-    /// sub-axles (`group_split_test`); `order_penalty` is the one for the axle count. Default 1.
-    /// (Measured, `identify/NOTES.md` session 9: 0.5 reads more tridems whole at 5 % noise but
-    /// moves single-truck speeds and weights on rough roads.)
+    /// Multiplier of the BIC penalty in the test that adds a sub-axle to a reported position
+    /// (the split of `group_split_test`, and an added axle that ends closer than the VSSB
+    /// resolution to another); `order_penalty` is the one for the axle count. Default 0.3,
+    /// with `group_split_effective_rows` (measured, `identify/NOTES.md` session 10: the
+    /// 5-axle truck's tridem read whole in 59 % of 270 runs at 1, 84 % at 0.4, 90 % at 0.3).
     pub group_split_penalty: f64,
+    /// The split test's likelihood term counts the residual's effective number of independent
+    /// rows, N·(1 − ρ)/(1 + ρ) with ρ ∈ [0, 0.99] the lag-1 autocorrelation of the unsplit
+    /// fit's residual rows, instead of N. A split that only absorbs smooth misfit (bounce,
+    /// road roughness, model error: a correlated residual) then buys little, while against
+    /// white noise (ρ ≈ 0) the test is the plain BIC. Default on.
+    pub group_split_effective_rows: bool,
 }
 
 impl Default for IdentifySettings {
@@ -215,7 +222,8 @@ impl Default for IdentifySettings {
             influence_lines_transfer_force: true,
             report_group_axles: true,
             group_axle_min_load_ratio: 0.4,
-            group_split_penalty: 1.0,
+            group_split_penalty: 0.3,
+            group_split_effective_rows: true,
         }
     }
 }

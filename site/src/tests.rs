@@ -104,6 +104,17 @@ fn lane_id_zero_is_rejected() {
 }
 
 #[test]
+fn a_negative_split_gap_is_rejected() {
+    let e = err_of(&format!("{}\n[classify]\nsplit_min_gap_m = -1.0\n", paper_site_toml()));
+    assert!(e.contains("classify.split_min_gap_m"), "{e}");
+    let ok = format!("{}\n[classify]\nsplit_min_gap_m = 0.0\n", paper_site_toml());
+    assert_eq!(
+        Site::from_toml_str(&ok).expect("a zero gap is valid").classify.split_min_gap_m,
+        0.0
+    );
+}
+
+#[test]
 fn classify_scheme_is_checked_and_a_table_file_is_read() {
     let site = Site::from_toml_str(&paper_site_toml()).expect("valid site");
     assert_eq!(site.classify.scheme, "fhwa13");

@@ -160,6 +160,7 @@ pub struct WeighStep {
     weigher: Weigher,
     classes: Option<ClassTable>,
     split_unclassified: bool,
+    split_min_gap_m: f64,
 }
 
 impl WeighStep {
@@ -169,6 +170,7 @@ impl WeighStep {
             weigher: Weigher::from_site(site)?,
             classes: class_table(site)?,
             split_unclassified: site.classify.split_unclassified,
+            split_min_gap_m: site.classify.split_min_gap_m,
         })
     }
 
@@ -197,8 +199,14 @@ impl WeighStep {
         for (a, w) in whole {
             let spacings: Vec<f64> = a.spacings().collect();
             let groups = &a.axle_groups[..(a.axle_count as usize).min(MAX_AXLES)];
-            let parts = split::split_point(table, &spacings, &w.axle_weights_kn, groups)
-                .and_then(|k| Some((k, split::split_axles(&a, k, next)?)));
+            let parts = split::split_point(
+                table,
+                &spacings,
+                &w.axle_weights_kn,
+                groups,
+                self.split_min_gap_m,
+            )
+            .and_then(|k| Some((k, split::split_axles(&a, k, next)?)));
             let Some((k, [first, second])) = parts else {
                 out.push((a, w, None));
                 continue;

@@ -9,7 +9,8 @@
 //! such a vehicle is split at the spacing that leaves two vehicles of at least two axles each
 //! which the table both classifies by their spacings, with their own weights; among several
 //! such spacings the longest (the gap between two vehicles includes both overhangs; no cut
-//! falls inside an axle group, read as one position or axle by axle). A vehicle some class
+//! falls inside an axle group, read as one position or axle by axle, nor at a spacing below
+//! `classify.split_min_gap_m`). A vehicle some class
 //! matches by its spacings is never split: a follower whose axle pattern, with its leader's,
 //! is a plausible vehicle stays merged (the classes cannot tell).
 //!
@@ -24,12 +25,14 @@ use bwim_weigh::{WeighFlag, WeighResult};
 
 /// Where to split a vehicle of these spacings (m), axle weights (kN) and axle group indices
 /// (one per axle, as [`AxlesRecord::axle_groups`]; empty: every axle its own group): the
-/// index of the first axle of the second vehicle, never inside a group, or `None`.
+/// index of the first axle of the second vehicle, never inside a group nor at a spacing
+/// below `min_gap_m` (`classify.split_min_gap_m`: both overhangs and the gap), or `None`.
 pub fn split_point(
     table: &ClassTable,
     spacings: &[f64],
     weights: &[f64],
     groups: &[u8],
+    min_gap_m: f64,
 ) -> Option<usize> {
     let n = weights.len();
     if n < 4 || spacings.len() + 1 != n {
@@ -43,6 +46,7 @@ pub fn split_point(
     (2..=n - 2)
         .filter(|&k| {
             between_groups(k)
+                && spacings[k - 1] >= min_gap_m
                 && classified(&spacings[..k - 1], &weights[..k])
                 && classified(&spacings[k..], &weights[k..])
         })
@@ -143,6 +147,8 @@ mod tests {
     use bwim_weigh::SignalsUsed;
 
     const HS20: [f64; 3] = [35.6, 142.3, 142.3];
+    /// The default minimum gap of a cut (m).
+    const G: f64 = 3.0;
 
     fn fhwa() -> ClassTable {
         ClassTable::builtin("fhwa13").expect("fhwa13")
@@ -153,28 +159,37 @@ mod tests {
         let t = fhwa();
         // Two HS20s 5 m apart: six axles no class matches; split before the fourth.
         let w: Vec<f64> = HS20.iter().chain(&HS20).copied().collect();
-        assert_eq!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &[]), Some(3));
+        assert_eq!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &[], G), Some(3));
         // The same axles, the gap's two axles one group: never a cut inside it.
         let grouped = [0, 1, 2, 2, 3, 4];
-        assert_ne!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &grouped), Some(3));
+        assert_ne!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &grouped, G), Some(3));
         // A 2-axle truck 7.9 m behind an HS20: the cut is at the 7.9 m gap, not inside a truck.
         let w2 = [35.6, 142.3, 142.3, 24.5, 49.0];
         let s2 = [4.27, 4.27, 12.0, 7.9];
-        assert_eq!(split_point(&t, &s2, &w2, &[0, 1, 2, 3, 4]), Some(3));
+        assert_eq!(split_point(&t, &s2, &w2, &[0, 1, 2, 3, 4], G), Some(3));
         // One HS20, and one 5-axle semi-trailer (class 9): nothing to split.
-        assert_eq!(split_point(&t, &[4.27, 4.27], &HS20, &[]), None);
+        assert_eq!(split_point(&t, &[4.27, 4.27], &HS20, &[], G), None);
         let semi = [50.0, 80.0, 80.0, 80.0, 80.0];
         assert_ne!(class_code(&t, &[3.0, 5.065, 1.1, 1.1], &semi, 370.0), 0);
-        assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi, &[0, 1, 2, 2, 2]), None);
+        assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi, &[0, 1, 2, 2, 2], G), None);
         // A 2S3 semi with an HS20 7.5 m behind: eight axles, class 13 by the axle count alone
         // (no evidence against two vehicles), split at the gap, not inside the tridem.
         let s8 = [3.0, 5.065, 1.1, 1.1, 7.5, 4.27, 4.27];
         let w8: Vec<f64> = semi.iter().chain(&HS20).copied().collect();
         assert_eq!(class_code(&t, &s8, &w8, w8.iter().sum()), 13);
         assert!(!read_by_spacings(&t, &s8, &w8));
-        assert_eq!(split_point(&t, &s8, &w8, &[0, 1, 2, 2, 2, 3, 4, 5]), Some(5));
+        assert_eq!(split_point(&t, &s8, &w8, &[0, 1, 2, 2, 2, 3, 4, 5], G), Some(5));
+        // A steer axle read as two axles 1.28 m apart ahead of a 2S3: a motorcycle's spacing
+        // (FHWA class 1) and a 2S3 without its steer axle; the cut spacing is below the
+        // minimum gap (both overhangs and a gap), so no split.
+        let s6 = [1.28, 2.36, 5.0, 1.29, 0.96];
+        let w6 = [12.0, 18.0, 70.0, 60.0, 60.0, 50.0];
+        assert!(!read_by_spacings(&t, &s6, &w6));
+        let g6 = [0, 0, 1, 2, 2, 2];
+        assert_eq!(split_point(&t, &s6, &w6, &g6, G), None);
+        assert_eq!(split_point(&t, &s6, &w6, &[0, 1, 2, 3, 3, 3], 0.0), Some(2));
         // Lengths that do not agree: no split.
-        assert_eq!(split_point(&t, &[4.27], &w, &[]), None);
+        assert_eq!(split_point(&t, &[4.27], &w, &[], G), None);
     }
 
     #[test]
