@@ -74,25 +74,7 @@ fn watchdog<T: Send + 'static>(secs: u64, body: impl FnOnce() -> T + Send + 'sta
 }
 
 fn cleanup(prefix: &str) {
-    for dir in ["/dev/shm", "/tmp/iceoryx2", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"] {
-        let Ok(entries) = std::fs::read_dir(dir) else { continue };
-        for e in entries.flatten() {
-            let p = e.path();
-            if e.file_name().to_string_lossy().starts_with(prefix) {
-                let _ =
-                    if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
-            } else if dir == "/tmp/iceoryx2/nodes" && p.is_dir() {
-                if let Ok(inner) = std::fs::read_dir(&p) {
-                    for f in inner.flatten() {
-                        if f.file_name().to_string_lossy().starts_with(prefix) {
-                            let _ = std::fs::remove_file(f.path());
-                        }
-                    }
-                }
-                let _ = std::fs::remove_dir(&p);
-            }
-        }
-    }
+    bwim_bus::leftovers::remove(prefix);
 }
 
 /// Runs the three stage loops as threads and publishes `samples` in blocks of `block`.

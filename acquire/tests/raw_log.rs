@@ -4,7 +4,6 @@
 //! thread with a unique iceoryx2 prefix, the test subscribes to raw, under a watchdog.
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -18,16 +17,7 @@ use bwim_stages::raw_log::{RawLogTap, block_meta};
 const WATCHDOG_S: u64 = 60;
 
 fn remove_prefix_files(prefix: &str) {
-    for dir in ["/dev/shm", "/tmp/iceoryx2", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"] {
-        let Ok(entries) = std::fs::read_dir(dir) else { continue };
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(prefix) {
-                let p: PathBuf = e.path();
-                let _ =
-                    if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
-            }
-        }
-    }
+    bwim_bus::leftovers::remove(prefix);
 }
 
 #[test]

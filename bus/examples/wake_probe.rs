@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 
 use bwim_bus::iceoryx2::prelude::ipc;
 use bwim_bus::{BusConfig, Flow, RawHeader, Stage, StageSettings, clock, on_sample, run_stage};
+use hdrhistogram::Histogram;
 
 const CHANNELS: u32 = 10;
 const FRAMES: u32 = 16;
@@ -72,14 +73,7 @@ fn run() -> Result<(), String> {
     let prefix = format!("wp{}_", std::process::id());
     let result = publisher(&prefix, &intervals_ms, count, spin);
     // What iceoryx2 leaves of a prefix once every node is gone (its global management file).
-    for root in ["/dev/shm", "/tmp/iceoryx2", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"] {
-        let Ok(dir) = std::fs::read_dir(root) else { continue };
-        for e in dir.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
+    bwim_bus::leftovers::remove(&prefix);
     result
 }
 
@@ -125,14 +119,17 @@ fn publisher(prefix: &str, intervals_ms: &[f64], count: usize, spin: bool) -> Re
     }
     let eos = RawHeader { channels: CHANNELS, sequence: seq, ..RawHeader::default() };
     publisher.send_slice(&eos, &[]).map_err(|e| e.to_string())?;
-    let mut lat: Vec<Vec<f64>> = vec![Vec::new(); intervals_ms.len()];
+    let mut lat: Vec<Histogram<u64>> = Vec::with_capacity(intervals_ms.len());
+    for _ in intervals_ms {
+        lat.push(Histogram::new(3).map_err(|e| format!("histogram: {e}"))?);
+    }
     for line in BufReader::new(out).lines() {
         let line = line.map_err(|e| format!("reading the subscriber: {e}"))?;
         let mut f = line.split_whitespace();
         let (Some(tag), Some(ns)) = (f.next(), f.next()) else { continue };
         let (Ok(tag), Ok(ns)) = (tag.parse::<usize>(), ns.parse::<u64>()) else { continue };
-        if let Some(v) = lat.get_mut(tag) {
-            v.push(ns as f64 / 1000.0);
+        if let Some(h) = lat.get_mut(tag) {
+            h.record(ns).map_err(|e| format!("recording {ns} ns: {e}"))?;
         }
     }
     let status = child.wait().map_err(|e| format!("waiting for the subscriber: {e}"))?;
@@ -147,19 +144,18 @@ fn publisher(prefix: &str, intervals_ms: &[f64], count: usize, spin: bool) -> Re
         "{:>12} {:>6} {:>8} {:>8} {:>8} {:>8}",
         "interval ms", "n", "p50", "p90", "p99", "max"
     );
-    for (ms, mut v) in intervals_ms.iter().zip(lat) {
-        v.sort_by(f64::total_cmp);
-        let q = |p: f64| {
-            v.get(((v.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(f64::NAN)
+    for (ms, h) in intervals_ms.iter().zip(&lat) {
+        let us = |q: f64| {
+            if h.is_empty() { f64::NAN } else { h.value_at_quantile(q) as f64 / 1000.0 }
         };
         let _ = writeln!(
             stdout,
             "{ms:>12.2} {:>6} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
-            v.len(),
-            q(0.5),
-            q(0.9),
-            q(0.99),
-            q(1.0)
+            h.len(),
+            us(0.5),
+            us(0.9),
+            us(0.99),
+            us(1.0)
         );
     }
     Ok(())

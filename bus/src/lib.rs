@@ -20,6 +20,7 @@ mod channel;
 pub mod clock;
 mod config;
 mod error;
+pub mod leftovers;
 pub mod services;
 mod stage;
 pub mod wire;

@@ -8,54 +8,21 @@
 //! needs), [`remove_files`] deletes every file left with the prefix — only call it when no
 //! process of the prefix is alive ([`alive_nodes`] = 0).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use bwim_bus::BusConfig;
 use bwim_bus::iceoryx2::node::{NodeState, NodeView};
 use bwim_bus::iceoryx2::prelude::{CallbackProgression, Node, ipc};
 
-/// The iceoryx2 root path and POSIX shared memory directory.
-const ROOTS: [&str; 2] = ["/dev/shm", "/tmp/iceoryx2"];
-
-fn walk(dir: &Path, prefix: &str, depth: usize, found: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    for e in entries.flatten() {
-        let path = e.path();
-        if e.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(path);
-        } else if depth > 0 && path.is_dir() && !path.is_symlink() {
-            walk(&path, prefix, depth - 1, found);
-        }
-    }
-}
-
-/// Every file or directory under /dev/shm and /tmp/iceoryx2 (three levels deep) whose name
-/// starts with `prefix`.
+/// Every file or directory iceoryx2 left with `prefix` ([`bwim_bus::leftovers::find`]).
 pub fn leftovers(prefix: &str) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    if prefix.is_empty() {
-        return found;
-    }
-    walk(Path::new(ROOTS[0]), prefix, 0, &mut found);
-    walk(Path::new(ROOTS[1]), prefix, 3, &mut found);
-    found
+    bwim_bus::leftovers::find(prefix)
 }
 
-/// Removes [`leftovers`] of `prefix` and the node directories this empties; returns how many
+/// Removes [`leftovers`] of `prefix` ([`bwim_bus::leftovers::remove`]); returns how many
 /// entries were removed.
 pub fn remove_files(prefix: &str) -> usize {
-    let mut removed = 0;
-    for p in leftovers(prefix) {
-        let ok = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
-        removed += usize::from(ok.is_ok());
-        // Node directories (named by node id) hold only prefixed files: drop them if empty.
-        if let Some(parent) = p.parent()
-            && parent.parent() == Some(Path::new("/tmp/iceoryx2/nodes"))
-        {
-            let _ = std::fs::remove_dir(parent);
-        }
-    }
-    removed
+    bwim_bus::leftovers::remove(prefix)
 }
 
 /// Number of live iceoryx2 nodes of the prefix (0 if they cannot be listed).
@@ -110,20 +77,6 @@ pub fn after_run(config: &BusConfig) -> Option<usize> {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn files_of_the_prefix_are_found_and_removed_and_others_kept() {
-        let prefix = format!("bwu{}cl_", std::process::id());
-        let mine = Path::new("/dev/shm").join(format!("{prefix}x"));
-        let other = Path::new("/dev/shm").join(format!("bwu{}other_x", std::process::id()));
-        std::fs::write(&mine, b"1").unwrap();
-        std::fs::write(&other, b"1").unwrap();
-        assert_eq!(leftovers(&prefix), vec![mine.clone()]);
-        assert_eq!(remove_files(&prefix), 1);
-        assert!(!mine.exists() && other.exists());
-        std::fs::remove_file(other).unwrap();
-        assert!(leftovers("").is_empty(), "an empty prefix never matches everything");
-    }
 
     #[test]
     fn a_node_leaves_files_that_after_run_removes() {

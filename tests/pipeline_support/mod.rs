@@ -137,31 +137,14 @@ pub fn watchdog<F: FnOnce(&Ctx) + Send + 'static>(tag: &str, secs: u64, body: F)
     }
 }
 
-fn walk(dir: &Path, prefix: &str, depth: usize, found: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    for e in entries.flatten() {
-        let p = e.path();
-        if e.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(p);
-        } else if depth > 0 && p.is_dir() {
-            walk(&p, prefix, depth - 1, found);
-        }
-    }
-}
-
 /// Files iceoryx2 left for `prefix` in /dev/shm and /tmp/iceoryx2.
 pub fn prefix_files(prefix: &str) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    walk(Path::new("/dev/shm"), prefix, 0, &mut found);
-    walk(Path::new("/tmp/iceoryx2"), prefix, 3, &mut found);
-    found
+    bwim_bus::leftovers::find(prefix)
 }
 
 /// Removes them.
 pub fn remove_prefix_files(prefix: &str) {
-    for p in prefix_files(prefix) {
-        let _ = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
-    }
+    bwim_bus::leftovers::remove(prefix);
 }
 
 /// The records of a JSON-lines file.

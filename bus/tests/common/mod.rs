@@ -30,47 +30,12 @@ pub fn unique_prefix(tag: &str) -> String {
     format!("bwt{}{tag}_", std::process::id())
 }
 
-/// Directories where iceoryx2 (default root path /tmp/iceoryx2) and POSIX shared memory keep
-/// files whose names start with the prefix; node directories (named by node id) are searched
-/// one level deeper.
-fn candidate_dirs() -> Vec<std::path::PathBuf> {
-    let mut dirs: Vec<std::path::PathBuf> =
-        ["/dev/shm", "/tmp/iceoryx2", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"]
-            .iter()
-            .map(Into::into)
-            .collect();
-    if let Ok(entries) = std::fs::read_dir("/tmp/iceoryx2/nodes") {
-        dirs.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
-    }
-    dirs
-}
-
 /// Paths iceoryx2 left for `prefix`.
 pub fn leftovers(prefix: &str) -> Vec<std::path::PathBuf> {
-    let mut found = Vec::new();
-    for dir in candidate_dirs() {
-        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(prefix) {
-                found.push(e.path());
-            }
-        }
-    }
-    found
+    bwim_bus::leftovers::find(prefix)
 }
 
-/// Removes what iceoryx2 left for `prefix` (and node directories emptied by that). Returns how
-/// many entries were removed.
+/// Removes what iceoryx2 left for `prefix`; returns how many entries were removed.
 pub fn cleanup_prefix(prefix: &str) -> usize {
-    let mut removed = 0;
-    for p in leftovers(prefix) {
-        let ok = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
-        removed += usize::from(ok.is_ok());
-        if let Some(parent) = p.parent()
-            && parent.parent() == Some(std::path::Path::new("/tmp/iceoryx2/nodes"))
-        {
-            let _ = std::fs::remove_dir(parent); // only succeeds if now empty
-        }
-    }
-    removed
+    bwim_bus::leftovers::remove(prefix)
 }
