@@ -145,16 +145,8 @@ pub fn weigh_axles(r: &AxlesRecord, first_sample: u64, fs: f64) -> WeighAxles {
 /// its own group).
 pub fn groups_of(r: &AxlesRecord) -> Vec<Vec<usize>> {
     let n = (r.axle_count as usize).min(MAX_AXLES);
-    let mut out: Vec<Vec<usize>> = Vec::new();
-    for i in 0..n {
-        let g = r.axle_groups[i] as usize;
-        match g.cmp(&out.len()) {
-            std::cmp::Ordering::Less if g + 1 == out.len() => out[g].push(i),
-            std::cmp::Ordering::Equal => out.push(vec![i]),
-            _ => return Vec::new(),
-        }
-    }
-    out
+    crate::record::group_partition(r.axle_groups[..n].iter().map(|&g| usize::from(g)))
+        .unwrap_or_default()
 }
 
 /// Whether position `i` of `r` is an unresolved group.

@@ -86,22 +86,31 @@ pub struct VehicleRecord {
     pub gap_end_s: Option<f64>,
 }
 
+/// The positions 0, 1, … partitioned into axle groups by their group indices, which must
+/// run 0, 0, 1, 2, 2, … (each the previous one or the next); `None` when they do not.
+pub fn group_partition(indices: impl IntoIterator<Item = usize>) -> Option<Vec<Vec<usize>>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for (i, g) in indices.into_iter().enumerate() {
+        if g + 1 == out.len() {
+            out[g].push(i);
+        } else if g == out.len() {
+            out.push(vec![i]);
+        } else {
+            return None;
+        }
+    }
+    Some(out)
+}
+
 impl VehicleRecord {
-    /// The positions of each axle group (from `axle_groups`; every position its own group when
-    /// `axle_groups` does not have one index per position).
+    /// The positions of each axle group (from `axle_groups`, [`group_partition`]; every
+    /// position its own group when `axle_groups` is not one valid index per position).
     pub fn groups(&self) -> Vec<Vec<usize>> {
         let n = self.axle_offsets_m.len();
-        let mut out: Vec<Vec<usize>> = Vec::new();
-        for i in 0..n {
-            let same = i > 0
-                && self.axle_groups.len() == n
-                && self.axle_groups[i] == self.axle_groups[i - 1];
-            match out.last_mut() {
-                Some(g) if same => g.push(i),
-                _ => out.push(vec![i]),
-            }
-        }
-        out
+        let parts = (self.axle_groups.len() == n)
+            .then(|| group_partition(self.axle_groups.iter().map(|&g| g as usize)))
+            .flatten();
+        parts.unwrap_or_else(|| (0..n).map(|i| vec![i]).collect())
     }
 
     /// Each group at its static-equivalent position (He et al. Eq. 17: the weight-weighted mean
@@ -133,5 +142,20 @@ impl VehicleRecord {
     /// Whether this is a gap record, not a vehicle.
     pub fn is_gap(&self) -> bool {
         self.gap_end_s.is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn group_indices_partition_the_positions_or_are_refused() {
+        assert_eq!(group_partition([0, 1, 1, 2]), Some(vec![vec![0], vec![1, 2], vec![3]]));
+        assert_eq!(group_partition([]), Some(Vec::new()));
+        // Not starting at 0, skipping an index, or going back: not a partition in order.
+        assert_eq!(group_partition([1, 1]), None);
+        assert_eq!(group_partition([0, 2]), None);
+        assert_eq!(group_partition([0, 1, 0]), None);
     }
 }
