@@ -17,8 +17,12 @@
 //!    interferers (amplitudes fitted, times fixed), twice so that interferers use refined
 //!    times; the number of axles is chosen by the penalised criterion (prune insignificant,
 //!    add from the residual's matched filter), every position tested for an unresolved group.
-//!    A group's fitted axles are reported one by one when they are plausible (spacing, load
-//!    share: `Identifier::plausible_group`), else as one position at its Eq. 17 place.
+//!    A sub-axle (a split of a position, or an added axle closer than the VSSB resolution to
+//!    another) is judged by its own criterion (`group_split_penalty`, over the effective rows
+//!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]), a split with the speed
+//!    held at the unsplit fit's. A group's fitted axles are reported one by one when they are
+//!    plausible (spacing, load share: `Identifier::plausible_group`), else as one position at
+//!    its Eq. 17 place.
 //!    With `IsolatedThenGlobal`, the speed and times are then refined on the chain's global
 //!    strains against the 1-D beam's influence lines.
 //!

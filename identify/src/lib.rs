@@ -16,7 +16,8 @@
 //!   of every isolated signal (triangles with kinks at the gauges), all signals and axles
 //!   jointly, by variable projection (amplitudes by least squares, speed and passage times by
 //!   Levenberg–Marquardt), the number of axles by a BIC-like criterion, axle groups closer than
-//!   the VSSB resolution by a split test, each of their axles reported (flagged, sharing one
+//!   the VSSB resolution by a split test (judged over the residual's effective rows, at the
+//!   fitted speed), each of their axles reported (flagged, sharing one
 //!   group) when they are plausible axles of one group, else the group at its load-weighted
 //!   position (Eq. 17; always with `report_group_axles` off). Optional: bridge-mode
 //!   shapes projected out of the chain (`nuisance_modes`), a low-pass applied to data and model
