@@ -18,9 +18,8 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use pipeline_support::{
-    Ctx, VehicleRecord, assert_same_records, prefix_files, read_jsonl, watchdog,
-};
+use bwim_bus::leftovers;
+use pipeline_support::{Ctx, VehicleRecord, assert_same_records, read_jsonl, watchdog};
 
 /// Vehicles per test (few: the suite stays quick in the dev profile).
 const N: usize = 3;
@@ -282,7 +281,7 @@ fn sigterm_leaves_nothing(ctx: &Ctx, extra: &[&str]) {
     }
     if extra.is_empty() {
         // (local::Service of --in-process lives in process memory: no files there.)
-        assert!(!prefix_files(&ctx.prefix).is_empty(), "a running pipeline has iceoryx2 files");
+        assert!(!leftovers::find(&ctx.prefix).is_empty(), "a running pipeline has iceoryx2 files");
     }
     std::thread::sleep(Duration::from_millis(700)); // samples flowing
     // SAFETY: kill with our child's pid has no memory effects.
@@ -297,7 +296,7 @@ fn sigterm_leaves_nothing(ctx: &Ctx, extra: &[&str]) {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert_eq!(group_members(pid), Vec::<u32>::new(), "processes left behind");
-    assert_eq!(prefix_files(&ctx.prefix), Vec::<PathBuf>::new(), "iceoryx2 files left behind");
+    assert_eq!(leftovers::find(&ctx.prefix), Vec::<PathBuf>::new(), "iceoryx2 files left behind");
 }
 
 #[test]

@@ -38,7 +38,7 @@ fn run_with(
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(out.status.success(), "bwim run: {stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(w.status.success(), "weigher: {}", String::from_utf8_lossy(&w.stderr));
-    pipeline_support::remove_prefix_files(&format!("{}{tag}", ctx.prefix));
+    bwim_bus::leftovers::remove(&format!("{}{tag}", ctx.prefix));
     stdout
 }
 

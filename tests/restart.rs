@@ -11,9 +11,8 @@ use std::path::Path;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use pipeline_support::{
-    Ctx, VehicleRecord, assert_same_records, prefix_files, read_jsonl, watchdog,
-};
+use bwim_bus::leftovers;
+use pipeline_support::{Ctx, VehicleRecord, assert_same_records, read_jsonl, watchdog};
 
 const WATCHDOG_S: u64 = 420;
 
@@ -127,7 +126,7 @@ fn sigkilled_stages_are_restarted_and_give_the_records_of_a_clean_run() {
             &sorted(clean.clone()),
             1e-9,
         );
-        assert!(prefix_files(&ctx.prefix).is_empty(), "{:?}", prefix_files(&ctx.prefix));
+        assert!(leftovers::find(&ctx.prefix).is_empty(), "{:?}", leftovers::find(&ctx.prefix));
     });
 }
 
@@ -213,14 +212,14 @@ fn a_tree_killed_with_sigkill_starts_again_on_the_same_prefix() {
                 .iter()
                 .all(|s| stage_pids(s, &ctx.prefix).is_empty())
         });
-        assert!(!prefix_files(&ctx.prefix).is_empty(), "a killed tree leaves iceoryx2 files");
+        assert!(!leftovers::find(&ctx.prefix).is_empty(), "a killed tree leaves iceoryx2 files");
         // No manual clean-up: the next run removes the dead nodes' resources and runs.
         let again = ctx.path("again.jsonl");
         let stdout = finish(start_run(ctx, &again, &["--vehicles", "3"]));
         assert!(stdout.contains("vehicle(s) weighed"), "{stdout}");
         let got = read_jsonl(&again);
         assert!(!got.is_empty() && got.iter().all(|r| !r.is_gap()), "{got:?}");
-        assert!(prefix_files(&ctx.prefix).is_empty(), "{:?}", prefix_files(&ctx.prefix));
+        assert!(leftovers::find(&ctx.prefix).is_empty(), "{:?}", leftovers::find(&ctx.prefix));
     });
 }
 

@@ -73,10 +73,6 @@ fn watchdog<T: Send + 'static>(secs: u64, body: impl FnOnce() -> T + Send + 'sta
     }
 }
 
-fn cleanup(prefix: &str) {
-    bwim_bus::leftovers::remove(prefix);
-}
-
 /// Runs the three stage loops as threads and publishes `samples` in blocks of `block`.
 fn run_threads(
     prefix: &str,
@@ -179,5 +175,5 @@ fn stage_threads_give_the_pipelines_records() {
         }
         let _ = std::fs::remove_dir_all(&dir);
     });
-    cleanup(&prefix);
+    bwim_bus::leftovers::remove(&prefix);
 }

@@ -16,10 +16,6 @@ use bwim_stages::raw_log::{RawLogTap, block_meta};
 
 const WATCHDOG_S: u64 = 60;
 
-fn remove_prefix_files(prefix: &str) {
-    bwim_bus::leftovers::remove(prefix);
-}
-
 #[test]
 fn the_raw_log_of_a_simulated_run_holds_exactly_the_published_blocks() {
     let prefix = format!("bwt{}acqlog_", std::process::id());
@@ -36,7 +32,7 @@ fn the_raw_log_of_a_simulated_run_holds_exactly_the_published_blocks() {
         })
     };
     let finished = rx.recv_timeout(Duration::from_secs(WATCHDOG_S));
-    remove_prefix_files(&prefix);
+    bwim_bus::leftovers::remove(&prefix);
     assert!(finished.is_ok() || body.is_finished(), "watchdog: still running after {WATCHDOG_S} s");
     let (published, logged, report) = body.join().unwrap();
 

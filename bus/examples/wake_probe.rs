@@ -119,10 +119,10 @@ fn publisher(prefix: &str, intervals_ms: &[f64], count: usize, spin: bool) -> Re
     }
     let eos = RawHeader { channels: CHANNELS, sequence: seq, ..RawHeader::default() };
     publisher.send_slice(&eos, &[]).map_err(|e| e.to_string())?;
-    let mut lat: Vec<Histogram<u64>> = Vec::with_capacity(intervals_ms.len());
-    for _ in intervals_ms {
-        lat.push(Histogram::new(3).map_err(|e| format!("histogram: {e}"))?);
-    }
+    let mut lat = intervals_ms
+        .iter()
+        .map(|_| Histogram::<u64>::new(3).map_err(|e| format!("histogram: {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
     for line in BufReader::new(out).lines() {
         let line = line.map_err(|e| format!("reading the subscriber: {e}"))?;
         let mut f = line.split_whitespace();

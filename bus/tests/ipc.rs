@@ -8,11 +8,12 @@ use std::io::Read;
 use std::time::Duration;
 
 use bwim_bus::iceoryx2::prelude::ipc;
+use bwim_bus::leftovers;
 use bwim_bus::{
     AxlesRecord, BusConfig, Flow, Overflow, RawHeader, Stage, StageSettings, VehicleRecord,
     on_sample, run_stage, services,
 };
-use common::{cleanup_prefix, leftovers, unique_prefix, watchdog};
+use common::{unique_prefix, watchdog};
 
 type I = ipc::Service;
 
@@ -40,8 +41,8 @@ fn ipc_round_trip_and_cleanup() {
         ve_pub.send(&v).expect("send vehicle");
         assert_eq!(*ve_sub.receive().expect("receive").expect("vehicle"), v);
     });
-    cleanup_prefix(&prefix);
-    assert_eq!(leftovers(&prefix), Vec::<std::path::PathBuf>::new());
+    leftovers::remove(&prefix);
+    assert_eq!(leftovers::find(&prefix), Vec::<std::path::PathBuf>::new());
 }
 
 #[test]
@@ -90,7 +91,7 @@ fn ipc_backpressure_waits_for_a_slow_reader_and_loses_nothing() {
         let ids = reader.join().expect("reader");
         assert_eq!(ids, (0..200).collect::<Vec<u64>>());
     });
-    cleanup_prefix(&prefix);
+    leftovers::remove(&prefix);
 }
 
 #[test]
@@ -134,7 +135,7 @@ fn a_reader_full_for_a_whole_timeout_is_given_up_at_once_until_it_drains() {
         let (ok, waited) = timed(6);
         assert!(!ok && waited >= timeout, "a full buffer is waited for again ({waited:?})");
     });
-    cleanup_prefix(&prefix);
+    leftovers::remove(&prefix);
 }
 
 /// The child process: a stage raw → axles over ipc, until SIGTERM. Does nothing unless
@@ -220,5 +221,5 @@ fn child_stage_exits_on_sigterm() {
         assert!(status.success(), "child exited with {status:?}; output:\n{out}");
         assert!(out.contains("child exit: Terminated"), "child output:\n{out}");
     });
-    cleanup_prefix(&prefix);
+    leftovers::remove(&prefix);
 }

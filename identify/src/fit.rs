@@ -139,9 +139,7 @@ impl FitResult {
     /// parameter as with every sample); the penalty counts the window's samples, so the same
     /// `penalty` chooses alike at any block size.
     pub fn criterion(&self, penalty: f64) -> f64 {
-        let n = self.n as f64;
-        let rss = self.rss.max(1e-14 * self.tss).max(1e-300);
-        n * (rss / n).ln() + penalty * self.n_params as f64 * (n * self.block as f64).ln()
+        self.criterion_with_rows(penalty, self.n as f64)
     }
 
     /// [`Self::criterion`] with the likelihood term counting `rows` independent rows instead

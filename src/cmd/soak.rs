@@ -46,7 +46,7 @@ use rand::{RngExt, SeedableRng};
 use serde_json::{Value, json};
 
 use super::run::{self, Plan, Source};
-use crate::supervise::{self, cleanup};
+use crate::supervise;
 
 /// Options of `bwim soak`.
 #[derive(Debug, Clone, clap::Args)]
@@ -420,7 +420,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let report = report?;
     let wall = t0.elapsed().as_secs_f64();
-    let shm_left = cleanup::leftovers(&prefix).len();
+    let shm_left = bwim_bus::leftovers::find(&prefix).len();
     let margin = site.detection.pre_trigger_s.max(site.detection.post_trigger_s) + 1.0;
     let b = books(&truth, length_m, &report.seen.records, margin);
     let figures = summary(args, &truth, &report, &chaos, &b, wall, shm_left);

@@ -5,25 +5,12 @@
 //! the `global.prefix`. A process that exits normally removes most of its own; a killed one
 //! leaves them, and one small management file per prefix always stays. [`dead_nodes`] lets
 //! iceoryx2 remove the resources of dead nodes (what a restarted pipeline with the same prefix
-//! needs), [`remove_files`] deletes every file left with the prefix — only call it when no
+//! needs), [`bwim_bus::leftovers::remove`] deletes every file left with the prefix — only call it when no
 //! process of the prefix is alive ([`alive_nodes`] = 0).
-
-use std::path::PathBuf;
 
 use bwim_bus::BusConfig;
 use bwim_bus::iceoryx2::node::{NodeState, NodeView};
 use bwim_bus::iceoryx2::prelude::{CallbackProgression, Node, ipc};
-
-/// Every file or directory iceoryx2 left with `prefix` ([`bwim_bus::leftovers::find`]).
-pub fn leftovers(prefix: &str) -> Vec<PathBuf> {
-    bwim_bus::leftovers::find(prefix)
-}
-
-/// Removes [`leftovers`] of `prefix` ([`bwim_bus::leftovers::remove`]); returns how many
-/// entries were removed.
-pub fn remove_files(prefix: &str) -> usize {
-    bwim_bus::leftovers::remove(prefix)
-}
 
 /// Number of live iceoryx2 nodes of the prefix (0 if they cannot be listed).
 pub fn alive_nodes(config: &BusConfig) -> usize {
@@ -70,7 +57,7 @@ pub fn after_run(config: &BusConfig) -> Option<usize> {
     if alive_nodes(config) > 0 {
         return None;
     }
-    Some(remove_files(&config.prefix))
+    Some(bwim_bus::leftovers::remove(&config.prefix))
 }
 
 #[cfg(test)]
@@ -85,11 +72,15 @@ mod tests {
             let node = config.node::<ipc::Service>("t").unwrap();
             let _ch = bwim_bus::services::vehicle(&node, &config).unwrap();
             assert_eq!(alive_nodes(&config), 1);
-            assert!(!leftovers(&config.prefix).is_empty());
+            assert!(!bwim_bus::leftovers::find(&config.prefix).is_empty());
             assert_eq!(after_run(&config), None, "a live node keeps its files");
         }
         assert_eq!(alive_nodes(&config), 0);
         after_run(&config).unwrap();
-        assert!(leftovers(&config.prefix).is_empty(), "{:?}", leftovers(&config.prefix));
+        assert!(
+            bwim_bus::leftovers::find(&config.prefix).is_empty(),
+            "{:?}",
+            bwim_bus::leftovers::find(&config.prefix)
+        );
     }
 }

@@ -107,9 +107,11 @@ impl VehicleRecord {
     /// position its own group when `axle_groups` is not one valid index per position).
     pub fn groups(&self) -> Vec<Vec<usize>> {
         let n = self.axle_offsets_m.len();
-        let parts = (self.axle_groups.len() == n)
-            .then(|| group_partition(self.axle_groups.iter().map(|&g| g as usize)))
-            .flatten();
+        let parts = if self.axle_groups.len() == n {
+            group_partition(self.axle_groups.iter().map(|&g| g as usize))
+        } else {
+            None
+        };
         parts.unwrap_or_else(|| (0..n).map(|i| vec![i]).collect())
     }
 

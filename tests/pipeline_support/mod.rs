@@ -107,7 +107,7 @@ impl Ctx {
 
 impl Drop for Ctx {
     fn drop(&mut self) {
-        remove_prefix_files(&self.prefix);
+        bwim_bus::leftovers::remove(&self.prefix);
         let _ = std::fs::remove_dir_all(&self.dir);
     }
 }
@@ -135,16 +135,6 @@ pub fn watchdog<F: FnOnce(&Ctx) + Send + 'static>(tag: &str, secs: u64, body: F)
             panic!("watchdog: test still running after {secs} s; its processes were killed")
         }
     }
-}
-
-/// Files iceoryx2 left for `prefix` in /dev/shm and /tmp/iceoryx2.
-pub fn prefix_files(prefix: &str) -> Vec<PathBuf> {
-    bwim_bus::leftovers::find(prefix)
-}
-
-/// Removes them.
-pub fn remove_prefix_files(prefix: &str) {
-    bwim_bus::leftovers::remove(prefix);
 }
 
 /// The records of a JSON-lines file.

@@ -29,13 +29,3 @@ pub fn watchdog<F: FnOnce() + Send + 'static>(secs: u64, body: F) {
 pub fn unique_prefix(tag: &str) -> String {
     format!("bwt{}{tag}_", std::process::id())
 }
-
-/// Paths iceoryx2 left for `prefix`.
-pub fn leftovers(prefix: &str) -> Vec<std::path::PathBuf> {
-    bwim_bus::leftovers::find(prefix)
-}
-
-/// Removes what iceoryx2 left for `prefix`; returns how many entries were removed.
-pub fn cleanup_prefix(prefix: &str) -> usize {
-    bwim_bus::leftovers::remove(prefix)
-}
