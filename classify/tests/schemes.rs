@@ -116,12 +116,16 @@ fn fhwa2(spacing: f64, gvw: Option<f64>) -> u32 {
 
 #[test]
 fn fhwa_two_axle_boundaries() {
-    assert_eq!(fhwa2(1.83, None), 1, "shared boundary goes to the motorcycle rule");
-    assert_eq!(fhwa2(1.84, None), 2);
-    assert_eq!(fhwa2(3.08, None), 2);
-    assert_eq!(fhwa2(3.09, None), 3);
-    assert_eq!(fhwa2(12.19, None), 3);
-    assert_eq!(fhwa2(12.20, None), 0, "longer than any 2-axle vehicle");
+    assert_eq!(fhwa2(1.83, Some(10.0)), 1, "shared boundary goes to the motorcycle rule");
+    assert_eq!(fhwa2(1.83, None), 0, "an unweighed vehicle reaches no weighed rule");
+    assert_eq!(fhwa2(1.84, Some(4.0)), 2, "the lightest car");
+    assert_eq!(fhwa2(7.1, Some(3.9)), 0, "lighter than any four-wheeled vehicle");
+    assert_eq!(fhwa2(1.2, Some(10.1)), 0, "heavier than any motorcycle, shorter than any car");
+    assert_eq!(fhwa2(1.84, Some(10.0)), 2);
+    assert_eq!(fhwa2(3.08, Some(10.0)), 2);
+    assert_eq!(fhwa2(3.09, Some(10.0)), 3);
+    assert_eq!(fhwa2(12.19, Some(10.0)), 3);
+    assert_eq!(fhwa2(12.20, Some(10.0)), 0, "longer than any 2-axle vehicle");
     assert_eq!(fhwa2(4.0, Some(35.6)), 5, "8 kips is a truck");
     assert_eq!(fhwa2(4.0, Some(35.5)), 3);
     assert_eq!(fhwa2(7.04, Some(89.0)), 4, "bus: wheelbase and GVW both at their minimum");
@@ -166,6 +170,10 @@ fn eur_boundaries() {
     // rule listed first) the same geometry reads as a 2+1 tractor semi-trailer.
     assert_eq!(code(&[2.7, 3.8], &[20.0, 20.0, 19.9]), 3);
     assert_eq!(code(&[2.7, 3.8], &[20.0, 20.0, 20.0]), 8);
+    // Motorcycle: wheelbase up to 1.8 m and GVW up to 10 kN; nothing else is that short.
+    assert_eq!(code(&[1.5], &[4.0, 6.0]), 1);
+    assert_eq!(code(&[1.5], &[4.0, 6.1]), 0);
+    assert_eq!(code(&[1.81], &[15.0, 15.0]), 1, "a car");
 }
 
 #[test]

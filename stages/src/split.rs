@@ -179,15 +179,18 @@ mod tests {
         assert_eq!(class_code(&t, &s8, &w8, w8.iter().sum()), 13);
         assert!(!read_by_spacings(&t, &s8, &w8));
         assert_eq!(split_point(&t, &s8, &w8, &[0, 1, 2, 2, 2, 3, 4, 5], G), Some(5));
-        // A steer axle read as two axles 1.28 m apart ahead of a 2S3: a motorcycle's spacing
-        // (FHWA class 1) and a 2S3 without its steer axle; the cut spacing is below the
-        // minimum gap (both overhangs and a gap), so no split.
+        // A steer axle read as two axles 1.28 m apart ahead of a 2S3, weighed light: a
+        // motorcycle (FHWA class 1: its spacing, 9 kN) and a 2S3 without its steer axle; the
+        // cut spacing is below the minimum gap (both overhangs and a gap), so no split.
         let s6 = [1.28, 2.36, 5.0, 1.29, 0.96];
-        let w6 = [12.0, 18.0, 70.0, 60.0, 60.0, 50.0];
+        let w6 = [4.0, 5.0, 70.0, 60.0, 60.0, 50.0];
         assert!(!read_by_spacings(&t, &s6, &w6));
         let g6 = [0, 0, 1, 2, 2, 2];
         assert_eq!(split_point(&t, &s6, &w6, &g6, G), None);
         assert_eq!(split_point(&t, &s6, &w6, &[0, 1, 2, 3, 3, 3], 0.0), Some(2));
+        // Weighed as a steer axle is (30 kN), the front is no motorcycle: no split at any gap.
+        let w6_heavy = [12.0, 18.0, 70.0, 60.0, 60.0, 50.0];
+        assert_eq!(split_point(&t, &s6, &w6_heavy, &[0, 1, 2, 3, 3, 3], 0.0), None);
         // Lengths that do not agree: no split.
         assert_eq!(split_point(&t, &[4.27], &w, &[], G), None);
     }
