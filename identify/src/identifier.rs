@@ -37,6 +37,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::beam::BeamModel;
 use crate::chain::{Chain, FitBasis};
 use crate::detect::{Detection, detect, per_axle_speed};
+use crate::echo;
 use crate::fit::{FitResult, Problem, VehicleModel};
 use crate::lowpass::Lowpass;
 use crate::vehicle::{Quality, VehicleAxles};
@@ -262,7 +263,7 @@ impl Identifier {
                 }
             }
         }
-        let mut out = self.drop_echoes(out);
+        let mut out = self.sort_out_echoes(out);
         out.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.t0_s.total_cmp(&b.t0_s)));
         Ok(out)
     }
@@ -457,47 +458,19 @@ impl Identifier {
         lvs
     }
 
-    /// Drops the records of fewer than `min_vehicle_axles` positions that are another lane's
-    /// vehicle's echo: every position passes the chain's reference within half the shortest
-    /// VSSB base of a position of a record of another lane that has enough positions, and its
-    /// amplitude is below `cross_lane_ratio` of that position's (on that record's own chain).
-    /// They were seen in the soak as 0–10 kN single-axle records: the other lane's axle,
-    /// fitted on this chain at a wrong speed.
-    fn drop_echoes(&self, out: Vec<VehicleAxles>) -> Vec<VehicleAxles> {
+    /// Another lane's vehicle's echoes dropped or marked ([`crate::echo`]), positions near
+    /// within half the shortest VSSB base.
+    fn sort_out_echoes(&self, out: Vec<VehicleAxles>) -> Vec<VehicleAxles> {
         let s = &self.settings;
-        let few = |r: &VehicleAxles| r.axle_count < s.min_vehicle_axles;
-        if !out.iter().any(few) {
-            return out;
-        }
-        let near = 0.5 * self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min);
+        let test = echo::EchoTest {
+            min_vehicle_axles: s.min_vehicle_axles,
+            cross_lane_ratio: s.cross_lane_ratio,
+            near_m: 0.5 * self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min),
+        };
         let s_ref = |lane: u32| {
             self.chains.iter().find(|c| c.chain.lane == lane).map_or(0.0, |c| c.chain.s_ref())
         };
-        // Passage of position p at the record's chain reference: the mean of its VSSB passages
-        // moved to s_ref (the VSSB centres are symmetric about it on a regular chain).
-        let tau = |r: &VehicleAxles, p: usize| {
-            let t: Vec<f64> =
-                r.passage_times_s[p].iter().copied().filter(|t| t.is_finite()).collect();
-            if t.is_empty() {
-                r.t0_s + (r.offsets_m[p] + s_ref(r.lane)) / r.speed_mps
-            } else {
-                t.iter().sum::<f64>() / t.len() as f64
-            }
-        };
-        let echo = |r: &VehicleAxles| {
-            few(r)
-                && (0..r.amplitudes.len()).all(|p| {
-                    out.iter().filter(|o| o.lane != r.lane && !few(o)).any(|o| {
-                        (0..o.amplitudes.len()).any(|q| {
-                            let t_o = tau(o, q) + (s_ref(r.lane) - s_ref(o.lane)) / o.speed_mps;
-                            (tau(r, p) - t_o).abs() * o.speed_mps <= near
-                                && r.amplitudes[p] < s.cross_lane_ratio * o.amplitudes[q]
-                        })
-                    })
-                })
-        };
-        let keep: Vec<bool> = out.iter().map(|r| !echo(r)).collect();
-        out.into_iter().zip(keep).filter(|(_, k)| *k).map(|(r, _)| r).collect()
+        echo::sort_out(out, &test, s_ref)
     }
 
     /// Other vehicles' axles, as fixed single-axle vehicles at chain `chain`'s reference.
@@ -1113,6 +1086,7 @@ impl Identifier {
             noise_sigma_ue: run.det.sigma,
             speed_se_mps: v_se,
             cross_lane_ratio: lv.cross_ratio,
+            echo_of_lane: None,
         };
         VehicleAxles {
             lane: ctx.chain.lane,

@@ -27,7 +27,7 @@
 //! - **Paper's estimators** (`peak_times`: Eq. 14/15; `cross_correlation`: Kalin's lag) are kept
 //!   for comparison; they report the detection's figures without a fit.
 //! - **Lanes** ([`identifier`]): every chain's axles merged, amplitudes compared across chains;
-//!   see the rule there.
+//!   see the rule there. Another lane's vehicle's echoes are dropped or marked ([`echo`]).
 //!
 //! Times are window times (s from the window's first sample); positions are travel
 //! coordinates (m from the lane's entrance); strains µε, positive in tension.
@@ -35,6 +35,7 @@
 pub mod beam;
 pub mod chain;
 pub mod detect;
+pub mod echo;
 mod error;
 pub mod fit;
 pub mod identifier;

@@ -24,6 +24,11 @@ pub struct Quality {
     /// Ratio of this vehicle's amplitude on the strongest other chain to its own chain's (the
     /// lane decision's margin: small is clear).
     pub cross_lane_ratio: f64,
+    /// `Some(lane)` when every position passes with a position of lane `lane`'s vehicle and
+    /// reads on this chain below `identify.cross_lane_ratio` of it on that vehicle's chain:
+    /// the record may be that vehicle's strain on this lane's girder (an echo), or a light
+    /// vehicle beside it axle by axle.
+    pub echo_of_lane: Option<u32>,
 }
 
 /// One identified vehicle.

@@ -77,16 +77,33 @@ fn different_speeds_in_two_lanes() {
     }
 }
 
-/// Known limitation: at a head-to-head distance of 10 m the lane-2 truck's rear axle passes
-/// 1.46 m ahead of the lane-1 truck's front axle, closer than the 2 m gauge spacing: both chains
-/// see one peak and lane 1's front axle is misplaced.
+/// At a head-to-head distance of 10 m the lane-2 truck's rear axle passes 1.46 m ahead of the
+/// lane-1 truck's front axle, closer than the 2 m gauge spacing: both chains see one peak.
 #[test]
-#[ignore]
 fn staggered_ten_metres() {
     for v in [10.0, 20.0, 30.0] {
         let p = [
             Passage { truck: Truck::two_axle(), lane: 0, speed: v, t_enter: 0.5 },
             Passage { truck: Truck::three_axle(), lane: 1, speed: v, t_enter: 0.5 - 10.0 / v },
+        ];
+        let out = run(&p, Dynamics::none());
+        assert_eq!(out.len(), 2, "v {v}: {out:#?}");
+        check_vehicle(&out, 1, &p[0].truck, v, 0.02);
+        check_vehicle(&out, 2, &p[1].truck, v, 0.02);
+    }
+}
+
+/// Side by side, the lane-1 truck's rear axle passes 0.8 m ahead of the lane-2 truck's (the
+/// simulator's 2-axle truck beside its 3-axle one): the two merge into one candidate axle, at
+/// the lane-2 truck's time (its chain sees it stronger), and lane 1's chain must still be read
+/// at its own axle's time.
+#[test]
+fn side_by_side_axles_closer_than_the_merge_tolerance() {
+    let three = Truck { loads: vec![35.6, 142.3, 142.3], spacings: vec![4.4, 4.3] };
+    for v in [10.0, 20.0, 30.0] {
+        let p = [
+            Passage { truck: Truck::two_axle(), lane: 0, speed: v, t_enter: 0.5 },
+            Passage { truck: three.clone(), lane: 1, speed: v, t_enter: 0.5 },
         ];
         let out = run(&p, Dynamics::none());
         assert_eq!(out.len(), 2, "v {v}: {out:#?}");

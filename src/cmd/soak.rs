@@ -317,7 +317,8 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
         .map(|i| {
             let r = vehicles[i];
             json!({"lane": r.lane, "t0_s": r.t0_s, "axles": r.axle_count,
-                   "speed_mps": r.speed_m_s, "gvw_kn": r.gvw_kn, "flags": r.flags})
+                   "speed_mps": r.speed_m_s, "gvw_kn": r.gvw_kn, "class": r.class_code,
+                   "flags": r.flags, "doubtful": r.flags & vehicle_flags::DOUBTFUL != 0})
         })
         .collect();
     b
@@ -503,6 +504,8 @@ fn summary(
         "in_gap": b.in_gap,
         "missed": b.missed_ids.len(),
         "phantom_records": b.phantom_list.len(),
+        // A wrong vehicle must carry a flag: the phantoms that do not.
+        "phantoms_unflagged": b.phantom_list.iter().filter(|p| p["doubtful"] == false).count(),
         "missed_vehicles": b.missed_ids.iter().map(|&k| {
             let t = &truth[k];
             json!({"id": t.id, "truck": t.truck.name(), "lane": t.lane, "lateral_y_m": t.lateral_y_m,
@@ -592,6 +595,7 @@ mod tests {
         assert_eq!(counts(&b), (3, 0, 1, 1, 1));
         assert_eq!(b.missed_ids, [3]);
         assert_eq!(b.phantom_list[0]["t0_s"], 199.5);
+        assert_eq!(b.phantom_list[0]["doubtful"], false, "a phantom without a flag is counted");
     }
 
     #[test]

@@ -173,7 +173,7 @@ fn err_line(name: &str, s: &ErrSummary) -> String {
 fn summary_block(out: &mut String, title: &str, s: &Summary) {
     let _ = writeln!(
         out,
-        "\n{title}: {} cases, {} vehicles, found {:.2} %, axle count right {:.2} %, lane right {:.2} % ({} straddling, not scored; {:.0} % of them and {:.1} % of the others flagged lane_uncertain), class right {:.2} %, phantoms {}",
+        "\n{title}: {} cases, {} vehicles, found {:.2} %, axle count right {:.2} %, lane right {:.2} % ({} straddling, not scored; {:.0} % of them and {:.1} % of the others flagged lane_uncertain), class right {:.2} %, phantoms {} ({} without a flag)",
         s.cases,
         s.vehicles,
         s.found_pct,
@@ -183,7 +183,8 @@ fn summary_block(out: &mut String, title: &str, s: &Summary) {
         s.straddle_flagged_pct,
         s.lane_uncertain_other_pct,
         s.class_ok_pct,
-        s.phantoms
+        s.phantoms,
+        s.phantoms_unflagged
     );
     let _ = writeln!(out, "{}", err_line("speed (%)", &s.speed));
     let _ = writeln!(out, "{}", err_line("axle spacing (%)", &s.spacing));
@@ -292,6 +293,7 @@ pub fn json(r: &EvalReport) -> Value {
         "lane_uncertain_other_pct": s.lane_uncertain_other_pct,
         "vehicles_found_pct": s.found_pct,
         "phantoms": s.phantoms,
+        "phantoms_unflagged": s.phantoms_unflagged,
         "gvw_class": s.classes.gvw.class,
         "gvw_class_by_noise": r.single_by_noise.iter().map(|(k, v)| (k.clone(), json!(v.classes.gvw.class))).collect::<serde_json::Map<_, _>>(),
         "cases": r.cases.len(),

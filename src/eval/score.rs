@@ -140,6 +140,8 @@ pub struct CaseResult {
     pub vehicles: Vec<VehicleScore>,
     /// Records that matched no vehicle.
     pub phantoms: usize,
+    /// Of them, those without a flag (a wrong vehicle reported as if sound).
+    pub phantoms_unflagged: usize,
     /// Events that gave no record, with the reason.
     pub errors: Vec<String>,
 }
@@ -255,9 +257,16 @@ pub fn run_scenario(
         let outcomes = pipeline.run_all(&samples, BLOCK_FRAMES)?;
         let errors = outcomes.iter().filter_map(|o| o.error.clone()).collect();
         let records: Vec<VehicleRecord> = outcomes.into_iter().flat_map(|o| o.records).collect();
-        let (vehicles, phantoms) =
+        let (vehicles, left) =
             score(&run.truth.vehicles, &records, classes.as_ref(), &lane_centres);
-        out.push(CaseResult { scenario: scenario.clone(), noise_pct, vehicles, phantoms, errors });
+        out.push(CaseResult {
+            scenario: scenario.clone(),
+            noise_pct,
+            vehicles,
+            phantoms: left.len(),
+            phantoms_unflagged: left.iter().filter(|r| r.flags.is_empty()).count(),
+            errors,
+        });
     }
     Ok(out)
 }
@@ -269,12 +278,12 @@ fn pct(id: f64, truth: f64) -> f64 {
 /// Matches records to true vehicles and scores each; the true class is that `classes` gives
 /// the true axles (every axle, groups resolved); `lane_centres_m` decide which vehicles
 /// straddle two lanes.
-pub fn score(
+pub fn score<'a>(
     truth: &[TruthVehicle],
-    records: &[VehicleRecord],
+    records: &'a [VehicleRecord],
     classes: Option<&ClassTable>,
     lane_centres_m: &[f64],
-) -> (Vec<VehicleScore>, usize) {
+) -> (Vec<VehicleScore>, Vec<&'a VehicleRecord>) {
     let mut used = vec![false; records.len()];
     let several = truth.len() > 1;
     let mut scores = Vec::with_capacity(truth.len());
@@ -356,7 +365,7 @@ pub fn score(
         }
         scores.push(s);
     }
-    let phantoms = used.iter().filter(|u| !**u).count();
+    let phantoms = records.iter().zip(&used).filter(|(_, u)| !**u).map(|(r, _)| r).collect();
     (scores, phantoms)
 }
 
@@ -419,7 +428,11 @@ mod tests {
         let r = [record(1, 6.01, want), record(2, 20.02, want + 1)];
         let centres = [2.2, 6.3];
         let (s, phantoms) = score(&t, &r, Some(&table), &centres);
-        assert_eq!(phantoms, 0);
+        assert!(phantoms.is_empty());
+        // A record left over is a phantom, and this one carries no flag.
+        let (_, left) = score(&t[..1], &r, Some(&table), &centres);
+        assert_eq!(left.len(), 1);
+        assert!(left[0].flags.is_empty());
         assert!(s.iter().all(|v| v.class_true == want));
         assert!(s[0].found && s[0].lane_ok() == Some(true) && s[0].class_ok());
         assert!(s[1].found && s[1].lane_ok() == Some(true) && !s[1].class_ok());
@@ -434,7 +447,8 @@ mod tests {
             },
             noise_pct: 0.0,
             vehicles: s,
-            phantoms,
+            phantoms: 0,
+            phantoms_unflagged: 0,
             errors: Vec::new(),
         }]);
         assert!((sum.lane_ok_pct - 200.0 / 3.0).abs() < 1e-9, "{}", sum.lane_ok_pct);
@@ -462,6 +476,7 @@ mod tests {
             noise_pct: 0.0,
             vehicles: s,
             phantoms: 0,
+            phantoms_unflagged: 0,
             errors: Vec::new(),
         }]);
         assert_eq!((sum.lane_straddling, sum.straddle_flagged_pct), (1, 100.0));

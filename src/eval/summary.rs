@@ -131,6 +131,8 @@ pub struct Summary {
     pub class_ok_pct: f64,
     /// Records matching no vehicle.
     pub phantoms: usize,
+    /// Of them, those without a flag.
+    pub phantoms_unflagged: usize,
     /// Speed errors.
     pub speed: ErrSummary,
     /// Spacing errors (every spacing of every vehicle whose count was right).
@@ -143,13 +145,14 @@ impl Summary {
     /// Summarises `cases`.
     pub fn of<'a>(cases: impl IntoIterator<Item = &'a CaseResult>) -> Self {
         let (mut n_cases, mut n_veh, mut found, mut count_ok, mut phantoms) = (0, 0, 0, 0, 0);
-        let (mut class_ok, mut lane_ok, mut lane_scored) = (0, 0, 0);
+        let (mut class_ok, mut lane_ok, mut lane_scored, mut phantoms_unflagged) = (0, 0, 0, 0);
         let (mut straddle_flagged, mut other_found, mut other_flagged) = (0, 0, 0);
         let (mut speed, mut spacing, mut gvw, mut group, mut single) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for c in cases {
             n_cases += 1;
             phantoms += c.phantoms;
+            phantoms_unflagged += c.phantoms_unflagged;
             for v in &c.vehicles {
                 n_veh += 1;
                 found += usize::from(v.found);
@@ -186,6 +189,7 @@ impl Summary {
             lane_uncertain_other_pct: share(other_flagged, other_found),
             class_ok_pct: pct(class_ok),
             phantoms,
+            phantoms_unflagged,
             speed: ErrSummary::of(&speed),
             spacing: ErrSummary::of(&spacing),
             classes: Classes {

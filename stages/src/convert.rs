@@ -178,9 +178,10 @@ const FLAG_BITS: [(&str, u32); 8] = [
 ];
 
 /// The wire [`vehicle_flags`] bits of a record's flag texts (plus `MULTIPLE_PRESENCE` from
-/// the identification).
+/// the identification). Every flag text is a failed check, so a record with any has
+/// `DOUBTFUL`.
 pub fn vehicle_flag_bits(rec: &VehicleRecord, axles: &AxlesRecord) -> u32 {
-    let mut b = 0;
+    let mut b = if rec.flags.is_empty() { 0 } else { vehicle_flags::DOUBTFUL };
     for f in &rec.flags {
         for (prefix, bit) in FLAG_BITS {
             if f.starts_with(prefix) {
@@ -233,6 +234,7 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
         (vehicle_flags::POOR_FIT, "poor_fit"),
         (vehicle_flags::MULTIPLE_PRESENCE, "multiple_presence"),
         (vehicle_flags::GAP, "gap"),
+        (vehicle_flags::DOUBTFUL, "doubtful"),
     ];
     VehicleRecord {
         event_id: w.event_id,
@@ -461,7 +463,13 @@ mod tests {
             gap_end_s: None,
         };
         let w = wire_vehicle(&rec, &a, &h);
-        assert_eq!(w.flags, vehicle_flags::POOR_FIT);
+        assert_eq!(w.flags, vehicle_flags::POOR_FIT | vehicle_flags::DOUBTFUL);
+        // A check without a bit of its own still makes the record doubtful; none, not.
+        let unclassified =
+            VehicleRecord { flags: vec!["unclassified: no class".into()], ..rec.clone() };
+        assert_eq!(wire_vehicle(&unclassified, &a, &h).flags, vehicle_flags::DOUBTFUL);
+        let clean = VehicleRecord { flags: Vec::new(), ..rec.clone() };
+        assert_eq!(wire_vehicle(&clean, &a, &h).flags, 0);
         let back = record_from_wire(&w);
         assert_eq!(back.axle_weights_kn, rec.axle_weights_kn);
         assert_eq!(back.is_group, rec.is_group);
@@ -471,7 +479,7 @@ mod tests {
         assert_eq!(back.entry_time_s, rec.entry_time_s);
         assert_eq!(back.axle_offsets_m, rec.axle_offsets_m);
         assert_eq!(back.vssb_speed_rms_rel, rec.vssb_speed_rms_rel);
-        assert_eq!(back.flags, vec!["poor_fit".to_string()]);
+        assert_eq!(back.flags, vec!["poor_fit".to_string(), "doubtful".to_string()]);
         assert_eq!(w.class_code, 9);
         assert_eq!(back.class_code, 9);
     }

@@ -89,6 +89,9 @@ impl IdentifyStep {
                     if self.settings.at_speed_bound(v.speed_mps) {
                         r.flags |= axle_flags::SPEED_UNCERTAIN;
                     }
+                    if v.quality.echo_of_lane.is_some() {
+                        r.flags |= axle_flags::ECHO_SUSPECT;
+                    }
                 }
                 (recs, None)
             }
@@ -291,6 +294,14 @@ impl WeighStep {
                     flags.push(
                         "lane_uncertain: another lane's chain sees the vehicle almost as strongly \
                          (straddling, or side by side)"
+                            .to_string(),
+                    );
+                }
+                if a.flags & axle_flags::ECHO_SUSPECT != 0 {
+                    flags.push(
+                        "echo_suspect: every axle passes with an axle of another lane's vehicle \
+                         and reads far weaker (that vehicle's strain on this lane's girder, or a \
+                         light vehicle beside it)"
                             .to_string(),
                     );
                 }

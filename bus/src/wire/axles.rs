@@ -20,7 +20,8 @@ pub mod axle_flags {
     pub const AXLES_TRUNCATED: u32 = 1 << 2;
     /// The lane assignment is uncertain.
     pub const LANE_UNCERTAIN: u32 = 1 << 3;
-    /// Quality figures are below the identification settings' thresholds.
+    /// Quality figures are below the identification settings' thresholds (reserved: bwim's
+    /// identify stage does not set it; another identifier may).
     pub const LOW_QUALITY: u32 = 1 << 4;
     /// The last record of its event: a weigher may weigh the event's vehicles (weighed
     /// together) once it has this one.
@@ -35,6 +36,10 @@ pub mod axle_flags {
     /// sends this (with `NO_VEHICLE | LAST_OF_EVENT`) for every id it skipped, so a weigher
     /// reports the event as a gap (`NOT_IDENTIFIED`) at once instead of waiting for axles.
     pub const NOT_RECEIVED: u32 = 1 << 8;
+    /// Every axle passes with an axle of another lane's vehicle and reads on this lane's chain
+    /// far weaker than that axle on its own chain (below `identify.cross_lane_ratio` of it):
+    /// the record may be that vehicle's strain on this lane's girder, not a vehicle.
+    pub const ECHO_SUSPECT: u32 = 1 << 9;
 }
 
 /// Quality figures of an identification.

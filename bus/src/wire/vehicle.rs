@@ -29,6 +29,11 @@ pub mod vehicle_flags {
     /// vehicle found, or the weighing failed: see the weigher's log). Lets a reader account
     /// for every event id.
     pub const EVENT_DONE: u32 = 1 << 6;
+    /// The record failed a check of the pipeline (doubtful data in its event, a doubtful
+    /// weighing, lane, speed or axle configuration, no class, a split, another lane's
+    /// vehicle's echo): the weigher's text record names which. Set with every other doubt
+    /// bit above, and for the checks that have none of their own.
+    pub const DOUBTFUL: u32 = 1 << 7;
 }
 
 /// Why a [`vehicle_flags::GAP`] record was sent (its `vehicle_index`).
