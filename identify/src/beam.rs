@@ -224,7 +224,14 @@ mod tests {
     use super::*;
 
     fn bridge(spans: Vec<f64>, supports: Vec<Support>) -> Bridge {
-        Bridge { spans_m: spans, supports, width_m: 8.0, girder_y_m: vec![1.0], section: None }
+        Bridge {
+            spans_m: spans,
+            supports,
+            width_m: 8.0,
+            girder_y_m: vec![1.0],
+            section: None,
+            diaphragm_x_m: None,
+        }
     }
 
     #[test]

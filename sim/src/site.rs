@@ -21,7 +21,7 @@ use bwim_site::{Bridge, Channel, Direction, InfluenceLine, Lane, Section, Site};
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::bridge::BridgeModel;
+use crate::bridge::{BridgeModel, Diaphragm};
 use crate::fe::load::WheelShape;
 use crate::statics::StaticModel;
 use crate::stream::site_gauges;
@@ -74,6 +74,7 @@ pub fn default_site() -> Site {
                 inertia_m4: b.girder.inertia_m4,
                 y_bottom_m: b.girder.y_bottom_m,
             }),
+            diaphragm_x_m: Some(b.diaphragms.iter().map(|d| d.x_m).collect()),
         },
         channels,
         lanes: vec![lane(1, LANE_1_Y_M, 2), lane(2, LANE_2_Y_M, 3)],
@@ -87,10 +88,14 @@ pub fn default_site() -> Site {
 }
 
 impl BridgeModel {
-    /// A bridge model from a site: spans, supports, width, girders and (if given) the section
-    /// (E, I, y_b) from `site.bridge`; mass, torsion, deck strips, mesh and damping from
-    /// [`BridgeModel::paper_default`] (mass scaled with I so a given section keeps the
-    /// default's ratio EI/m, hence a similar first frequency per span length).
+    /// A bridge model from a site: spans, supports, width, girders, diaphragm stations and
+    /// (if given) the section (E, I, y_b) from `site.bridge`; mass, torsion, deck strips,
+    /// the diaphragms' section, mesh and damping from [`BridgeModel::paper_default`] (mass
+    /// scaled with I so a given section keeps the default's ratio EI/m, hence a similar first
+    /// frequency per span length). Without diaphragm stations in the site, one at every
+    /// support and quarter point of every span (the paper's bridge has them so); before this,
+    /// the paper's five stations were kept whatever the length, which a bridge shorter than
+    /// 20 m failed to validate.
     pub fn from_site(site: &Site) -> Result<Self, SimError> {
         let sb = &site.bridge;
         let mut b = BridgeModel::paper_default();
@@ -110,6 +115,19 @@ impl BridgeModel {
             b.girder.torsion_constant_m4 = d.torsion_constant_m4 * ratio;
             b.girder.polar_mass_kgm2_per_m = d.polar_mass_kgm2_per_m * ratio;
         }
+        // The paper's diaphragm (section and material) at the site's stations, else at every
+        // support and quarter point of every span (the paper's bridge: 0, 5, 10, 15, 20 m).
+        let template = b.diaphragms[0];
+        let stations = sb.diaphragm_x_m.clone().unwrap_or_else(|| {
+            let mut xs = vec![0.0];
+            let mut x0 = 0.0;
+            for s in &sb.spans_m {
+                xs.extend([0.25, 0.5, 0.75, 1.0].iter().map(|q| x0 + q * s));
+                x0 += s;
+            }
+            xs
+        });
+        b.diaphragms = stations.iter().map(|&x| Diaphragm { x_m: x, ..template }).collect();
         if b.girder_y_m.len() == 1 {
             b.deck = None;
         }
@@ -252,4 +270,41 @@ fn influence_line(
         microstrain_per_kn: ordinates,
         source: "theoretical".into(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bwim_site::Support;
+
+    fn stations(b: &BridgeModel) -> Vec<f64> {
+        b.diaphragms.iter().map(|d| d.x_m).collect()
+    }
+
+    #[test]
+    fn diaphragms_follow_the_site() {
+        let mut site = default_site();
+        assert_eq!(site.bridge.diaphragm_x_m, Some(vec![0.0, 5.0, 10.0, 15.0, 20.0]));
+        assert_eq!(
+            stations(&BridgeModel::from_site(&site).expect("paper")),
+            [0.0, 5.0, 10.0, 15.0, 20.0]
+        );
+        // A 15 m bridge without stations: supports and quarter points (the paper's five
+        // stations did not fit on it).
+        site.bridge.spans_m = vec![15.0];
+        site.bridge.diaphragm_x_m = None;
+        let b = BridgeModel::from_site(&site).expect("15 m bridge");
+        assert_eq!(stations(&b), [0.0, 3.75, 7.5, 11.25, 15.0]);
+        // Two spans: every support and every span's quarter points, once each.
+        site.bridge.spans_m = vec![10.0, 12.0];
+        site.bridge.supports = vec![Support::Pinned; 3];
+        let b = BridgeModel::from_site(&site).expect("two spans");
+        assert_eq!(stations(&b), [0.0, 2.5, 5.0, 7.5, 10.0, 13.0, 16.0, 19.0, 22.0]);
+        // Stations given: those, with the paper's diaphragm section.
+        site.bridge.diaphragm_x_m = Some(vec![0.0, 11.0, 22.0]);
+        let b = BridgeModel::from_site(&site).expect("stations given");
+        assert_eq!(stations(&b), [0.0, 11.0, 22.0]);
+        let paper = BridgeModel::paper_default().diaphragms[0];
+        assert_eq!(b.diaphragms[1], Diaphragm { x_m: 11.0, ..paper });
+    }
 }

@@ -49,6 +49,14 @@ pub struct Bridge {
     /// Girder section, if known (needed for theoretical influence lines).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub section: Option<Section>,
+    /// Stations x (m) of the transverse diaphragms (cross-beams) joining the girders, if
+    /// known, increasing, on the bridge. The simulator builds them there (`None`: one at
+    /// every support and quarter point of every span). Identification does not read them
+    /// (yet): its transfer-force stations are `identify.transfer_force_x_m`; taking these as
+    /// that setting's default was measured and gave mixed results (`identify/NOTES.md`,
+    /// session 11).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diaphragm_x_m: Option<Vec<f64>>,
 }
 
 impl Bridge {
@@ -130,6 +138,23 @@ impl Bridge {
                     format!("bridge.girder_y_m[{i}]"),
                     "girder positions must increase",
                 ));
+            }
+        }
+        if let Some(xs) = &self.diaphragm_x_m {
+            let len = self.length_m();
+            for (i, x) in xs.iter().enumerate() {
+                if !(x.is_finite() && *x >= 0.0 && *x <= len) {
+                    return Err(SiteError::invalid(
+                        format!("bridge.diaphragm_x_m[{i}]"),
+                        format!("must lie on the bridge (0..={len} m), got {x}"),
+                    ));
+                }
+                if i > 0 && *x <= xs[i - 1] {
+                    return Err(SiteError::invalid(
+                        format!("bridge.diaphragm_x_m[{i}]"),
+                        "diaphragm stations must increase",
+                    ));
+                }
             }
         }
         if let Some(s) = &self.section {

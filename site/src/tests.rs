@@ -72,6 +72,21 @@ fn decreasing_positions_are_rejected() {
 }
 
 #[test]
+fn diaphragm_stations_parse_and_bad_ones_are_named() {
+    let with = |xs: &str| {
+        paper_site_toml().replacen("width_m", &format!("diaphragm_x_m = {xs}\nwidth_m"), 1)
+    };
+    let site = Site::from_toml_str(&with("[0.0, 10.0, 20.0]")).expect("valid site");
+    assert_eq!(site.bridge.diaphragm_x_m, Some(vec![0.0, 10.0, 20.0]));
+    let again = Site::from_toml_str(&site.to_toml_string().expect("serialise")).expect("reparse");
+    assert_eq!(site, again);
+    let e = err_of(&with("[0.0, 10.0, 10.0]"));
+    assert!(e.contains("bridge.diaphragm_x_m[2]") && e.contains("increase"), "{e}");
+    let e = err_of(&with("[0.0, 25.0]"));
+    assert!(e.contains("bridge.diaphragm_x_m[1]") && e.contains("on the bridge"), "{e}");
+}
+
+#[test]
 fn chain_on_two_girders_is_rejected() {
     let e = err_of(&paper_site_toml().replacen("\"G2_x14\"]", "\"G3_x14\"]", 1));
     assert!(e.contains("one girder"), "{e}");

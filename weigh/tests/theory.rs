@@ -13,6 +13,7 @@ fn bridge(spans: Vec<f64>, supports: Vec<Support>) -> Bridge {
         width_m: 8.0,
         girder_y_m: vec![1.0, 3.0, 5.0, 7.0],
         section: Some(Section { elastic_modulus_pa: 30e9, inertia_m4: 0.2, y_bottom_m: 0.6 }),
+        diaphragm_x_m: None,
     }
 }
 
