@@ -36,7 +36,6 @@ AXLES_LAST_OF_EVENT = 32
 AXLES_NO_VEHICLE = 64
 AXLES_END_OF_STREAM = 128
 VEHICLE_WEIGHT_UNRELIABLE = 1
-VEHICLE_DOUBTFUL = 128
 VEHICLE_MULTIPLE_PRESENCE = 8
 VEHICLE_END_OF_STREAM = 16
 
@@ -267,10 +266,10 @@ def main():
                     gvw = abs(v.speed_m_s) * integrals[v.lane] / lanes[v.lane][1]
                     if len(vehicles) > 1:
                         gvw *= max(v.axle_count, 1) / total_axles
-                        rec.flags |= VEHICLE_MULTIPLE_PRESENCE | VEHICLE_WEIGHT_UNRELIABLE | VEHICLE_DOUBTFUL
+                        rec.flags |= VEHICLE_MULTIPLE_PRESENCE | VEHICLE_WEIGHT_UNRELIABLE
                     rec.gvw_kn = gvw
                 else:
-                    rec.flags |= VEHICLE_WEIGHT_UNRELIABLE | VEHICLE_DOUBTFUL
+                    rec.flags |= VEHICLE_WEIGHT_UNRELIABLE
                 # Trace: the axles record's stamps, the event's where unset, then ours.
                 rec.trace = v.trace
                 for i in range(6):

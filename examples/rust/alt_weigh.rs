@@ -9,7 +9,7 @@
 //! A = ∫IL(x) dx (µε·m per kN) the area under the lane's influence line. Hence
 //! GVW = v · ∫ε dt / A (kN). Axle weights are not estimated (0), and an event with several
 //! vehicles shares its integral among them in proportion to their axle counts, flagged
-//! `MULTIPLE_PRESENCE | WEIGHT_UNRELIABLE | DOUBTFUL`. The event window is the baseline-removed raw
+//! `MULTIPLE_PRESENCE | WEIGHT_UNRELIABLE`. The event window is the baseline-removed raw
 //! strain (see the contract), which is what the integral needs: the low-pass would not change
 //! the area.
 //!
@@ -150,12 +150,11 @@ impl Join {
                         } else {
                             r.gvw_kn =
                                 gvw * f64::from(v.axle_count.max(1)) / f64::from(total_axles);
-                            r.flags |= vehicle_flags::MULTIPLE_PRESENCE
-                                | vehicle_flags::WEIGHT_UNRELIABLE
-                                | vehicle_flags::DOUBTFUL;
+                            r.flags |=
+                                vehicle_flags::MULTIPLE_PRESENCE | vehicle_flags::WEIGHT_UNRELIABLE;
                         }
                     }
-                    None => r.flags |= vehicle_flags::WEIGHT_UNRELIABLE | vehicle_flags::DOUBTFUL,
+                    None => r.flags |= vehicle_flags::WEIGHT_UNRELIABLE,
                 }
                 r.trace.merge(&ev.trace);
                 // In: the join became complete (event and last axles record both here).

@@ -42,12 +42,11 @@ pub struct EchoTest {
 /// Passage (s) of position `p` of `r` at its chain's reference station `s_ref` (m): the mean
 /// of its finite VSSB passages, else from its entry time, offset and speed.
 fn passage(r: &VehicleAxles, p: usize, s_ref: f64) -> f64 {
-    let t: Vec<f64> = r.passage_times_s[p].iter().copied().filter(|t| t.is_finite()).collect();
-    if t.is_empty() {
-        r.t0_s + (r.offsets_m[p] + s_ref) / r.speed_mps
-    } else {
-        t.iter().sum::<f64>() / t.len() as f64
-    }
+    let (sum, n) = r.passage_times_s[p]
+        .iter()
+        .filter(|t| t.is_finite())
+        .fold((0.0, 0usize), |(s, n), t| (s + t, n + 1));
+    if n == 0 { r.t0_s + (r.offsets_m[p] + s_ref) / r.speed_mps } else { sum / n as f64 }
 }
 
 /// Marks every echo suspect of `out` and drops those of too few positions. `s_ref(lane)` is
@@ -58,26 +57,36 @@ pub fn sort_out(
     s_ref: impl Fn(u32) -> f64,
 ) -> Vec<VehicleAxles> {
     let few = |r: &VehicleAxles| r.axle_count < test.min_vehicle_axles;
+    // Every position's passage at its own chain's reference, once.
+    let tau: Vec<Vec<f64>> = out
+        .iter()
+        .map(|r| (0..r.amplitudes.len()).map(|p| passage(r, p, s_ref(r.lane))).collect())
+        .collect();
     // The lane of the first record of another lane whose stronger position passes with
-    // position p of r.
-    let echoed = |r: &VehicleAxles, p: usize| {
-        let t_r = passage(r, p, s_ref(r.lane));
-        out.iter().filter(|o| o.lane != r.lane && !few(o)).find_map(|o| {
-            (0..o.amplitudes.len())
-                .any(|q| {
-                    let t_o = passage(o, q, s_ref(o.lane))
-                        + (s_ref(r.lane) - s_ref(o.lane)) / o.speed_mps;
-                    (t_r - t_o).abs() * o.speed_mps <= test.near_m
-                        && r.amplitudes[p] < test.cross_lane_ratio * o.amplitudes[q]
+    // position p of record i.
+    let echoed = |i: usize, p: usize| {
+        let r = &out[i];
+        out.iter().enumerate().filter(|(_, o)| o.lane != r.lane && !few(o)).find_map(|(j, o)| {
+            let shift = (s_ref(r.lane) - s_ref(o.lane)) / o.speed_mps;
+            tau[j]
+                .iter()
+                .zip(&o.amplitudes)
+                .any(|(t_o, a_o)| {
+                    (tau[i][p] - (t_o + shift)).abs() * o.speed_mps <= test.near_m
+                        && r.amplitudes[p] < test.cross_lane_ratio * a_o
                 })
                 .then_some(o.lane)
         })
     };
-    let echo_of: Vec<Option<u32>> = out
-        .iter()
-        .map(|r| {
-            let lanes: Option<Vec<u32>> = (0..r.amplitudes.len()).map(|p| echoed(r, p)).collect();
-            lanes.and_then(|l| l.first().copied())
+    // A record is an echo of the first echoing lane when every position is echoed.
+    let echo_of: Vec<Option<u32>> = (0..out.len())
+        .map(|i| {
+            let mut first = None;
+            for p in 0..out[i].amplitudes.len() {
+                let lane = echoed(i, p)?;
+                first.get_or_insert(lane);
+            }
+            first
         })
         .collect();
     for (r, e) in out.iter_mut().zip(echo_of) {

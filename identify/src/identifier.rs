@@ -269,7 +269,7 @@ impl Identifier {
     }
 
     fn merge_axle(&self, list: &mut Vec<UAxle>, cand: UAxle) {
-        let tol = 0.35 * self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min);
+        let tol = 0.35 * self.min_base();
         for u in list.iter_mut() {
             if u.direction == cand.direction
                 && (u.v - cand.v).abs() <= 0.25 * u.v
@@ -465,7 +465,7 @@ impl Identifier {
         let test = echo::EchoTest {
             min_vehicle_axles: s.min_vehicle_axles,
             cross_lane_ratio: s.cross_lane_ratio,
-            near_m: 0.5 * self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min),
+            near_m: 0.5 * self.min_base(),
         };
         let s_ref = |lane: u32| {
             self.chains.iter().find(|c| c.chain.lane == lane).map_or(0.0, |c| c.chain.s_ref())
@@ -502,8 +502,13 @@ impl Identifier {
         out
     }
 
+    /// The shortest VSSB base of every chain (m).
+    fn min_base(&self) -> f64 {
+        self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min)
+    }
+
     fn margin_s(&self, v: f64, lp: Option<&Lowpass>) -> f64 {
-        let base = self.chains.iter().map(|c| c.chain.min_base()).fold(f64::MAX, f64::min);
+        let base = self.min_base();
         let f = lp.map_or(0.0, |l| 3.0 / l.cutoff_hz());
         (0.5 * base / v).max(f).max(0.05)
     }

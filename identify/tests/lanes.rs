@@ -94,9 +94,10 @@ fn staggered_ten_metres() {
 }
 
 /// Side by side, the lane-1 truck's rear axle passes 0.8 m ahead of the lane-2 truck's (the
-/// simulator's 2-axle truck beside its 3-axle one): the two merge into one candidate axle, at
-/// the lane-2 truck's time (its chain sees it stronger), and lane 1's chain must still be read
-/// at its own axle's time.
+/// simulator's 2-axle truck beside its 3-axle one, the paper's Table 6 at 0 m): closer than
+/// the merge tolerance of the chains' candidates, so the two merge into one candidate axle.
+/// Both trucks are still read. (On the FE simulator this case fails, for the transverse
+/// transfer this beam generator has not: `identify/NOTES.md`, session 11.)
 #[test]
 fn side_by_side_axles_closer_than_the_merge_tolerance() {
     let three = Truck { loads: vec![35.6, 142.3, 142.3], spacings: vec![4.4, 4.3] };

@@ -103,6 +103,23 @@ impl Diaphragm {
             torsion_constant_m4: (1.0 - 0.63 * t / d).max(0.0) * d * t.powi(3) / 3.0,
         }
     }
+
+    /// The paper bridge's diaphragm (0.16 m × 1.20 m, C50 concrete) at `x_m`.
+    pub fn paper(x_m: f64) -> Self {
+        Self::rectangular(x_m, 0.16, 1.20, DEFAULT_CONCRETE_E_PA, DEFAULT_CONCRETE_POISSON)
+    }
+
+    /// Stations (m) at every support and quarter point of spans `spans_m` (the paper's
+    /// 20 m bridge: 0, 5, 10, 15, 20).
+    pub fn quarter_point_stations(spans_m: &[f64]) -> Vec<f64> {
+        let mut xs = vec![0.0];
+        let mut x0 = 0.0;
+        for s in spans_m {
+            xs.extend([0.25, 0.5, 0.75, 1.0].iter().map(|q| x0 + q * s));
+            x0 += s;
+        }
+        xs
+    }
 }
 
 /// Rayleigh damping `C = α M + β K` with the ratio `ratio` at modes `mode_a` and `mode_b`.
@@ -290,17 +307,9 @@ impl BridgeModel {
                 DEFAULT_CONCRETE_E_PA,
                 DEFAULT_CONCRETE_POISSON,
             )),
-            diaphragms: [0.0, 5.0, 10.0, 15.0, 20.0]
-                .iter()
-                .map(|&x| {
-                    Diaphragm::rectangular(
-                        x,
-                        0.16,
-                        1.20,
-                        DEFAULT_CONCRETE_E_PA,
-                        DEFAULT_CONCRETE_POISSON,
-                    )
-                })
+            diaphragms: Diaphragm::quarter_point_stations(&[20.0])
+                .into_iter()
+                .map(Diaphragm::paper)
                 .collect(),
             max_element_m: 0.5,
             damping: RayleighDamping::default(),

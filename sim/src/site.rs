@@ -115,19 +115,11 @@ impl BridgeModel {
             b.girder.torsion_constant_m4 = d.torsion_constant_m4 * ratio;
             b.girder.polar_mass_kgm2_per_m = d.polar_mass_kgm2_per_m * ratio;
         }
-        // The paper's diaphragm (section and material) at the site's stations, else at every
-        // support and quarter point of every span (the paper's bridge: 0, 5, 10, 15, 20 m).
-        let template = b.diaphragms[0];
-        let stations = sb.diaphragm_x_m.clone().unwrap_or_else(|| {
-            let mut xs = vec![0.0];
-            let mut x0 = 0.0;
-            for s in &sb.spans_m {
-                xs.extend([0.25, 0.5, 0.75, 1.0].iter().map(|q| x0 + q * s));
-                x0 += s;
-            }
-            xs
-        });
-        b.diaphragms = stations.iter().map(|&x| Diaphragm { x_m: x, ..template }).collect();
+        // The paper's diaphragm at the site's stations, else at every support and quarter
+        // point of every span.
+        let stations = (sb.diaphragm_x_m.clone())
+            .unwrap_or_else(|| Diaphragm::quarter_point_stations(&sb.spans_m));
+        b.diaphragms = stations.into_iter().map(Diaphragm::paper).collect();
         if b.girder_y_m.len() == 1 {
             b.deck = None;
         }
@@ -306,5 +298,6 @@ mod tests {
         assert_eq!(stations(&b), [0.0, 11.0, 22.0]);
         let paper = BridgeModel::paper_default().diaphragms[0];
         assert_eq!(b.diaphragms[1], Diaphragm { x_m: 11.0, ..paper });
+        assert_eq!(paper, Diaphragm::paper(0.0));
     }
 }

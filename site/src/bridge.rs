@@ -126,36 +126,9 @@ impl Bridge {
         if self.girder_y_m.is_empty() {
             return Err(SiteError::invalid("bridge.girder_y_m", "needs at least one girder"));
         }
-        for (i, y) in self.girder_y_m.iter().enumerate() {
-            if !(y.is_finite() && *y >= 0.0 && *y <= self.width_m) {
-                return Err(SiteError::invalid(
-                    format!("bridge.girder_y_m[{i}]"),
-                    format!("must lie on the deck (0..={} m), got {y}", self.width_m),
-                ));
-            }
-            if i > 0 && *y <= self.girder_y_m[i - 1] {
-                return Err(SiteError::invalid(
-                    format!("bridge.girder_y_m[{i}]"),
-                    "girder positions must increase",
-                ));
-            }
-        }
+        increasing_within("bridge.girder_y_m", &self.girder_y_m, "the deck", self.width_m)?;
         if let Some(xs) = &self.diaphragm_x_m {
-            let len = self.length_m();
-            for (i, x) in xs.iter().enumerate() {
-                if !(x.is_finite() && *x >= 0.0 && *x <= len) {
-                    return Err(SiteError::invalid(
-                        format!("bridge.diaphragm_x_m[{i}]"),
-                        format!("must lie on the bridge (0..={len} m), got {x}"),
-                    ));
-                }
-                if i > 0 && *x <= xs[i - 1] {
-                    return Err(SiteError::invalid(
-                        format!("bridge.diaphragm_x_m[{i}]"),
-                        "diaphragm stations must increase",
-                    ));
-                }
-            }
+            increasing_within("bridge.diaphragm_x_m", xs, "the bridge", self.length_m())?;
         }
         if let Some(s) = &self.section {
             for (name, v) in [
@@ -173,4 +146,21 @@ impl Bridge {
         }
         Ok(())
     }
+}
+
+/// Checks that `values` (m) increase strictly and lie in 0..=`max`, naming the first that does
+/// not (`field[i]`, on `what`).
+fn increasing_within(field: &str, values: &[f64], what: &str, max: f64) -> Result<(), SiteError> {
+    for (i, v) in values.iter().enumerate() {
+        if !(v.is_finite() && *v >= 0.0 && *v <= max) {
+            return Err(SiteError::invalid(
+                format!("{field}[{i}]"),
+                format!("must lie on {what} (0..={max} m), got {v}"),
+            ));
+        }
+        if i > 0 && *v <= values[i - 1] {
+            return Err(SiteError::invalid(format!("{field}[{i}]"), "positions must increase"));
+        }
+    }
+    Ok(())
 }

@@ -258,8 +258,11 @@ struct Books {
     in_gap: usize,
     /// Indices (into the truth) of the missed vehicles.
     missed_ids: Vec<usize>,
-    /// The phantom records (lane, time, axles, speed, GVW, flags), for the JSON.
+    /// The phantom records (lane, time, axles, speed, GVW, class, flags), for the JSON.
     phantom_list: Vec<Value>,
+    /// Phantom records with no doubt bit ([`vehicle_flags::is_doubtful`]): a wrong vehicle
+    /// reported as sound.
+    phantoms_unflagged: usize,
 }
 
 /// A merged vehicle's front axle is taken to be inside a record's axles from this long (s)
@@ -312,13 +315,15 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
             b.missed_ids.push(k);
         }
     }
-    b.phantom_list = (0..vehicles.len())
-        .filter(|&i| !used[i])
-        .map(|i| {
-            let r = vehicles[i];
+    let phantoms: Vec<&VehicleRecord> =
+        vehicles.iter().zip(&used).filter(|(_, u)| !**u).map(|(r, _)| *r).collect();
+    b.phantoms_unflagged = phantoms.iter().filter(|r| !vehicle_flags::is_doubtful(r.flags)).count();
+    b.phantom_list = phantoms
+        .iter()
+        .map(|r| {
             json!({"lane": r.lane, "t0_s": r.t0_s, "axles": r.axle_count,
                    "speed_mps": r.speed_m_s, "gvw_kn": r.gvw_kn, "class": r.class_code,
-                   "flags": r.flags, "doubtful": r.flags & vehicle_flags::DOUBTFUL != 0})
+                   "flags": r.flags, "doubtful": vehicle_flags::is_doubtful(r.flags)})
         })
         .collect();
     b
@@ -505,7 +510,7 @@ fn summary(
         "missed": b.missed_ids.len(),
         "phantom_records": b.phantom_list.len(),
         // A wrong vehicle must carry a flag: the phantoms that do not.
-        "phantoms_unflagged": b.phantom_list.iter().filter(|p| p["doubtful"] == false).count(),
+        "phantoms_unflagged": b.phantoms_unflagged,
         "missed_vehicles": b.missed_ids.iter().map(|&k| {
             let t = &truth[k];
             json!({"id": t.id, "truck": t.truck.name(), "lane": t.lane, "lateral_y_m": t.lateral_y_m,
@@ -596,6 +601,12 @@ mod tests {
         assert_eq!(b.missed_ids, [3]);
         assert_eq!(b.phantom_list[0]["t0_s"], 199.5);
         assert_eq!(b.phantom_list[0]["doubtful"], false, "a phantom without a flag is counted");
+        assert_eq!(b.phantoms_unflagged, 1);
+        // A phantom with a doubt bit (a poor fit) is a flagged one.
+        let mut flagged = records.to_vec();
+        flagged[2].flags = vehicle_flags::POOR_FIT;
+        let b = books(&truth, 30.0, &flagged, 3.0);
+        assert_eq!((b.phantom_list.len(), b.phantoms_unflagged), (1, 0));
     }
 
     #[test]

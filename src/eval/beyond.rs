@@ -185,15 +185,7 @@ mod tests {
     }
 
     fn case(scenario: Scenario, truth: &[TruthVehicle], records: &[VehicleRecord]) -> CaseResult {
-        let (vehicles, left) = score(truth, records, None, &[2.2, 6.3]);
-        CaseResult {
-            scenario,
-            noise_pct: 0.0,
-            vehicles,
-            phantoms: left.len(),
-            phantoms_unflagged: left.iter().filter(|r| r.flags.is_empty()).count(),
-            errors: Vec::new(),
-        }
+        CaseResult::scored(scenario, 0.0, score(truth, records, None, &[2.2, 6.3]), Vec::new())
     }
 
     #[test]

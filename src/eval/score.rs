@@ -146,6 +146,25 @@ pub struct CaseResult {
     pub errors: Vec<String>,
 }
 
+impl CaseResult {
+    /// The result of `scenario` at `noise_pct` from [`score`]'s vehicles and leftover records.
+    pub fn scored(
+        scenario: Scenario,
+        noise_pct: f64,
+        (vehicles, left): (Vec<VehicleScore>, Vec<&VehicleRecord>),
+        errors: Vec<String>,
+    ) -> Self {
+        CaseResult {
+            scenario,
+            noise_pct,
+            vehicles,
+            phantoms: left.len(),
+            phantoms_unflagged: left.iter().filter(|r| r.flags.is_empty()).count(),
+            errors,
+        }
+    }
+}
+
 /// What every case needs: the site (with its influence lines) and the bridge model.
 pub struct Context {
     /// The site.
@@ -257,16 +276,8 @@ pub fn run_scenario(
         let outcomes = pipeline.run_all(&samples, BLOCK_FRAMES)?;
         let errors = outcomes.iter().filter_map(|o| o.error.clone()).collect();
         let records: Vec<VehicleRecord> = outcomes.into_iter().flat_map(|o| o.records).collect();
-        let (vehicles, left) =
-            score(&run.truth.vehicles, &records, classes.as_ref(), &lane_centres);
-        out.push(CaseResult {
-            scenario: scenario.clone(),
-            noise_pct,
-            vehicles,
-            phantoms: left.len(),
-            phantoms_unflagged: left.iter().filter(|r| r.flags.is_empty()).count(),
-            errors,
-        });
+        let scores = score(&run.truth.vehicles, &records, classes.as_ref(), &lane_centres);
+        out.push(CaseResult::scored(scenario.clone(), noise_pct, scores, errors));
     }
     Ok(out)
 }
@@ -429,10 +440,20 @@ mod tests {
         let centres = [2.2, 6.3];
         let (s, phantoms) = score(&t, &r, Some(&table), &centres);
         assert!(phantoms.is_empty());
-        // A record left over is a phantom, and this one carries no flag.
-        let (_, left) = score(&t[..1], &r, Some(&table), &centres);
-        assert_eq!(left.len(), 1);
-        assert!(left[0].flags.is_empty());
+        // A record left over is a phantom; this one carries no flag, the same flagged does.
+        let single = Scenario::Single {
+            truck: TruckKind::TwoAxle,
+            speed_mps: 20.0,
+            road: bwim_sim::road::RoadClass::Smooth,
+            loading: Loading::Lane1Centre,
+            seed: 1,
+        };
+        let c = CaseResult::scored(single.clone(), 0.0, score(&t[..1], &r, None, &centres), vec![]);
+        assert_eq!((c.phantoms, c.phantoms_unflagged), (1, 1));
+        let mut doubted = r.clone();
+        doubted[1].flags.push("unclassified: no class".into());
+        let c = CaseResult::scored(single, 0.0, score(&t[..1], &doubted, None, &centres), vec![]);
+        assert_eq!((c.phantoms, c.phantoms_unflagged), (1, 0));
         assert!(s.iter().all(|v| v.class_true == want));
         assert!(s[0].found && s[0].lane_ok() == Some(true) && s[0].class_ok());
         assert!(s[1].found && s[1].lane_ok() == Some(true) && !s[1].class_ok());

@@ -5,8 +5,8 @@
 //! the `global.prefix`. A process that exits normally removes most of its own; a killed one
 //! leaves them, and one small management file per prefix always stays. [`dead_nodes`] lets
 //! iceoryx2 remove the resources of dead nodes (what a restarted pipeline with the same prefix
-//! needs), [`bwim_bus::leftovers::remove`] deletes every file left with the prefix — only call it when no
-//! process of the prefix is alive ([`alive_nodes`] = 0).
+//! needs), [`bwim_bus::leftovers::remove`] deletes every file left with the prefix — only call
+//! it when no process of the prefix is alive ([`alive_nodes`] = 0).
 
 use bwim_bus::BusConfig;
 use bwim_bus::iceoryx2::node::{NodeState, NodeView};

@@ -31,9 +31,17 @@ pub mod vehicle_flags {
     pub const EVENT_DONE: u32 = 1 << 6;
     /// The record failed a check of the pipeline (doubtful data in its event, a doubtful
     /// weighing, lane, speed or axle configuration, no class, a split, another lane's
-    /// vehicle's echo): the weigher's text record names which. Set with every other doubt
-    /// bit above, and for the checks that have none of their own.
+    /// vehicle's echo): the weigher's text record names which. bwim's weigher sets it for
+    /// every failed check; a reader tests [`DOUBT_BITS`] ([`is_doubtful`]), so a weigher that
+    /// sets only the specific bits above is read alike.
     pub const DOUBTFUL: u32 = 1 << 7;
+    /// Every bit that says a record is doubtful.
+    pub const DOUBT_BITS: u32 = WEIGHT_UNRELIABLE | NEGATIVE_AXLE_WEIGHT | POOR_FIT | DOUBTFUL;
+
+    /// Whether a record with `flags` failed some check.
+    pub const fn is_doubtful(flags: u32) -> bool {
+        flags & DOUBT_BITS != 0
+    }
 }
 
 /// Why a [`vehicle_flags::GAP`] record was sent (its `vehicle_index`).
