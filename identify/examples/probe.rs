@@ -1,20 +1,15 @@
 //! Debug: identify one simulated case directory (site.toml + recording.csv, as `bwim simulate`
 //! writes them) as one window. `probe DIR detect` also prints each chain's detection seeds.
 #![allow(clippy::unwrap_used)]
+
+mod case;
 use bwim_identify::chain::Chain;
 use bwim_identify::detect::detect;
 use bwim_identify::{Identifier, Window};
 fn main() {
     let dir = std::env::args().nth(1).unwrap();
     let seeds = std::env::args().nth(2).as_deref() == Some("detect");
-    let site = bwim_site::load(std::path::Path::new(&format!("{dir}/site.toml"))).unwrap();
-    let text = std::fs::read_to_string(format!("{dir}/recording.csv")).unwrap();
-    let mut data: Vec<Vec<f64>> = vec![Vec::new(); site.channels.len()];
-    for line in text.lines().skip(1) {
-        for (c, v) in line.split(',').skip(1).enumerate() {
-            data[c].push(v.parse().unwrap());
-        }
-    }
+    let (site, data) = case::load(&dir);
     if seeds {
         for li in 0..site.lanes.len() {
             let chain = Chain::new(&site, li).unwrap();

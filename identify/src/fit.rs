@@ -18,10 +18,13 @@
 //! (interferers: the other lane's axles seen on this chain). Standard errors come from
 //! σ̂² (ΦᵀΦ)⁻¹ and σ̂² (JᵀJ)⁻¹ with σ̂² = RSS / (N − parameters).
 
+use std::borrow::Cow;
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::lowpass::Lowpass;
 use crate::pwl::Pwl;
+use crate::sparse::SparseCol;
 
 /// One vehicle of a fit: speed and passage times at s_ref.
 #[derive(Debug, Clone, PartialEq)]
@@ -170,45 +173,100 @@ impl FitResult {
     }
 }
 
+/// One axle's model columns, each zero outside its response's reach (one run per signal).
 struct Columns {
     /// Per axle, per p: model column over all signals.
-    cols: Vec<Vec<f64>>,
-    /// Per axle, per p: ∂/∂τ.
-    dtau: Vec<Vec<f64>>,
-    /// Per axle, per p: ∂/∂v.
-    dv: Vec<Vec<f64>>,
+    cols: Vec<SparseCol>,
+    /// Per axle, per p: ∂/∂τ (empty without derivatives).
+    dtau: Vec<SparseCol>,
+    /// Per axle, per p: ∂/∂v (empty without derivatives).
+    dv: Vec<SparseCol>,
 }
 
 impl Columns {
-    /// `nc` zero columns of `n` rows, with derivative columns when `derivs`.
-    fn zeros(nc: usize, n: usize, derivs: bool) -> Self {
-        let nd = if derivs { n } else { 0 };
+    /// `nc` empty columns, with derivative columns when `derivs`.
+    fn new(nc: usize, derivs: bool) -> Self {
+        let nd = if derivs { nc } else { 0 };
         Columns {
-            cols: vec![vec![0.0; n]; nc],
-            dtau: vec![vec![0.0; nd]; nc],
-            dv: vec![vec![0.0; nd]; nc],
+            cols: vec![SparseCol::new(); nc],
+            dtau: vec![SparseCol::new(); nd],
+            dv: vec![SparseCol::new(); nd],
         }
+    }
+
+    /// Appends a run of `len` rows from `row` to columns `cs` (and their derivatives) and
+    /// returns the new runs to fill: values, ∂/∂τ, ∂/∂v (the last two empty without
+    /// derivatives), each indexed by c − cs.start.
+    #[allow(clippy::type_complexity)]
+    fn push_runs(
+        &mut self,
+        cs: std::ops::Range<usize>,
+        row: usize,
+        len: usize,
+    ) -> (Vec<&mut [f64]>, Vec<&mut [f64]>, Vec<&mut [f64]>) {
+        fn run(v: &mut [SparseCol], row: usize, len: usize) -> Vec<&mut [f64]> {
+            v.iter_mut().map(|c| c.push_run(row, len)).collect()
+        }
+        let nd = self.dtau.len().min(cs.end);
+        let d0 = cs.start.min(nd);
+        (
+            run(&mut self.cols[cs.clone()], row, len),
+            run(&mut self.dtau[d0..nd], row, len),
+            run(&mut self.dv[d0..nd], row, len),
+        )
     }
 }
 
 struct Fixed {
     /// The signals stacked.
     y: DVector<f64>,
-    /// Per-signal baseline polynomial columns.
-    baseline: Vec<Vec<f64>>,
+    /// Per-signal baseline polynomial columns (one run: their signal).
+    baseline: Vec<SparseCol>,
+    /// For each vehicle that is not free, its axles' columns (they do not change within the
+    /// fit: the interferers, most of the columns of a busy window); `None` for free ones.
+    held: Vec<Option<Vec<SparseCol>>>,
+    /// Index of each vehicle's first held column among the static columns (the held ones,
+    /// vehicle by vehicle, then the baseline ones).
+    held_start: Vec<usize>,
+    /// Dot products of the static columns with each other (unscaled): constant in the fit.
+    static_gram: DMatrix<f64>,
+    /// Dot products of the static columns with `y`.
+    static_ty: Vec<f64>,
 }
 
-struct Eval {
+struct Eval<'f> {
     alpha: DVector<f64>,
     resid: DVector<f64>,
-    /// The kept model columns, each scaled to unit norm.
-    phis: DMatrix<f64>,
-    /// Cholesky factor of their Gram matrix.
+    /// The kept model columns (unscaled; `scale` makes them unit columns).
+    cols: Vec<Cow<'f, SparseCol>>,
+    /// 1 / norm of each kept column.
+    scale: Vec<f64>,
+    /// Index of each kept column among all the model's columns.
+    keep: Vec<usize>,
+    /// Cholesky factor of the unit columns' Gram matrix.
     chol: nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>,
-    rinv: DMatrix<f64>,
     rss: f64,
     /// For each vehicle, each axle: (first column index, passage time τ).
     axle_cols: Vec<Vec<(usize, f64)>>,
+    /// ∂/∂τ and ∂/∂v of the columns of each axle of the free vehicles, vehicle by vehicle:
+    /// computed with the columns (the same sweep), for the Jacobian at this point.
+    derivs: Vec<(Vec<SparseCol>, Vec<SparseCol>)>,
+}
+
+impl Eval<'_> {
+    /// R⁻¹ (unit columns Φ̃ = Q·R, R = Lᵀ) with its rows scaled back to Φ's amplitudes and
+    /// placed at the model's column indices (`m` rows, zero for the columns left out): the
+    /// amplitudes' covariance is σ̂²·R⁻¹R⁻ᵀ.
+    fn rinv(&self, m: usize) -> Option<DMatrix<f64>> {
+        let mk = self.keep.len();
+        let rinv_s =
+            self.chol.l().transpose().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
+        let mut rinv = DMatrix::<f64>::zeros(m, mk);
+        for (c, &kc) in self.keep.iter().enumerate() {
+            rinv.set_row(kc, &(rinv_s.row(c) * self.scale[c]));
+        }
+        Some(rinv)
+    }
 }
 
 impl Problem<'_> {
@@ -260,8 +318,8 @@ impl Problem<'_> {
         }
         let t_len = self.len();
         let np = self.load_order + 1;
-        let Columns { mut cols, mut dtau, mut dv } =
-            Columns::zeros(self.per_axle(), self.rows(), derivs);
+        let nt = self.terms();
+        let mut out = Columns::new(self.per_axle(), derivs);
         for (g, group) in self.groups.iter().enumerate() {
             for (j, r) in group.iter().enumerate() {
                 let (a, b) = r.support();
@@ -269,6 +327,11 @@ impl Problem<'_> {
                 let tb = tau + (b - self.s_ref) / v;
                 let ia = (((ta - self.t0) * self.fs).floor().max(0.0)) as usize;
                 let ib = ((((tb - self.t0) * self.fs).ceil() + 1.0).max(0.0) as usize).min(t_len);
+                if ia >= ib {
+                    continue;
+                }
+                let (mut cols, mut dtau, mut dv) =
+                    out.push_runs(g * nt..(g + 1) * nt, j * t_len + ia, ib - ia);
                 let mut hint = 0;
                 for idx in ia..ib {
                     let t = self.t0 + idx as f64 / self.fs;
@@ -277,23 +340,21 @@ impl Problem<'_> {
                     if val == 0.0 && slope == 0.0 {
                         continue;
                     }
-                    let row = j * t_len + idx;
+                    let i = idx - ia;
                     if let Some((nseg, (sa, sb))) = self.spline {
                         let scale = nseg as f64 / (sb - sa);
                         let u = (self.s_ref + v * dt - sa) * scale;
-                        let nt = nseg + 3;
                         for k in 0..nt {
                             let (b, db) = cubic_bspline(u - k as f64 + 3.0);
                             if b == 0.0 && db == 0.0 {
                                 continue;
                             }
-                            let c = g * nt + k;
                             let gval = val * b;
                             let gder = slope * b + val * db * scale; // d/ds
-                            cols[c][row] = gval;
+                            cols[k][i] = gval;
                             if derivs {
-                                dtau[c][row] = -gder * v;
-                                dv[c][row] = gder * dt;
+                                dtau[k][i] = -gder * v;
+                                dv[k][i] = gder * dt;
                             }
                         }
                         continue;
@@ -302,11 +363,10 @@ impl Problem<'_> {
                     let mut up = 1.0; // u^p
                     let mut upm1 = 0.0; // u^(p-1)
                     for p in 0..np {
-                        let c = g * np + p;
-                        cols[c][row] = val * up;
+                        cols[p][i] = val * up;
                         if derivs {
-                            dtau[c][row] = -slope * v * up - val * p as f64 * upm1 / self.t_c;
-                            dv[c][row] = slope * dt * up;
+                            dtau[p][i] = -slope * v * up - val * p as f64 * upm1 / self.t_c;
+                            dv[p][i] = slope * dt * up;
                         }
                         upm1 = up;
                         up *= u;
@@ -315,13 +375,11 @@ impl Problem<'_> {
             }
         }
         if let Some(lp) = self.lowpass {
-            for c in cols.iter_mut().chain(dtau.iter_mut()).chain(dv.iter_mut()) {
-                if !c.is_empty() {
-                    filter_blocks(lp, c, t_len);
-                }
+            for c in out.cols.iter_mut().chain(out.dtau.iter_mut()).chain(out.dv.iter_mut()) {
+                filter_runs(lp, c, t_len);
             }
         }
-        Columns { cols, dtau, dv }
+        out
     }
 
     /// [`Self::axle_columns`] for rows that are block means: with F the antiderivative of R in
@@ -332,10 +390,10 @@ impl Problem<'_> {
     /// centred on them, so the edges sit half a sample before each block's first sample.)
     fn axle_block_columns(&self, v: f64, tau: f64, derivs: bool) -> Columns {
         let t_len = self.len();
-        let Columns { mut cols, mut dtau, mut dv } =
-            Columns::zeros(self.per_axle(), self.rows(), derivs);
+        let mut out = Columns::new(self.per_axle(), derivs);
         let d = self.block as f64;
         let delta = d / self.fs;
+        let (inv_delta, inv_v, inv_vd) = (1.0 / delta, 1.0 / v, 1.0 / (v * delta));
         let edge = |b: usize| self.t0 + (b as f64 * d - 0.5) / self.fs;
         for (g, group) in self.groups.iter().enumerate() {
             let c = g * self.terms();
@@ -349,6 +407,7 @@ impl Problem<'_> {
                 if ia >= ib {
                     continue;
                 }
+                let (mut cols, mut dtau, mut dv) = out.push_runs(c..c + 1, j * t_len + ia, ib - ia);
                 let mut hint = 0;
                 let mut t_prev = edge(ia);
                 let (mut f_prev, mut r_prev) =
@@ -357,120 +416,181 @@ impl Problem<'_> {
                     let t_next = edge(idx + 1);
                     let (f_next, r_next) =
                         r.integral_sweep(self.s_ref + v * (t_next - tau), &mut hint);
-                    let row = j * t_len + idx;
-                    let val = (f_next - f_prev) / (v * delta);
-                    cols[c][row] = val;
+                    let i = idx - ia;
+                    let val = (f_next - f_prev) * inv_vd;
+                    cols[0][i] = val;
                     if derivs {
-                        dtau[c][row] = (r_prev - r_next) / delta;
-                        dv[c][row] = -val / v
-                            + (r_next * (t_next - tau) - r_prev * (t_prev - tau)) / (v * delta);
+                        dtau[0][i] = (r_prev - r_next) * inv_delta;
+                        dv[0][i] = -val * inv_v
+                            + (r_next * (t_next - tau) - r_prev * (t_prev - tau)) * inv_vd;
                     }
                     (t_prev, f_prev, r_prev) = (t_next, f_next, r_next);
                 }
             }
         }
-        Columns { cols, dtau, dv }
+        out
     }
 
-    /// What does not change within a fit: the stacked data and the baseline columns.
-    fn fixed(&self) -> Fixed {
+    /// What does not change within a fit of `vehicles`: the stacked data, the baseline
+    /// columns and the columns of the vehicles that are not free.
+    fn fixed(&self, vehicles: &[VehicleModel]) -> Fixed {
         let (n, t_len) = (self.rows(), self.len());
         let y = DVector::from_iterator(n, self.signals.iter().flatten().copied());
         let mut baseline = Vec::new();
         for j in 0..self.signals.len() {
             for q in 0..self.baseline_terms {
-                let mut c = vec![0.0; n];
-                for idx in 0..t_len {
-                    let x = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
-                    c[j * t_len + idx] = x.powi(q as i32);
+                let mut c = SparseCol::new();
+                let run = c.push_run(j * t_len, t_len);
+                for (idx, x) in run.iter_mut().enumerate() {
+                    *x = (2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0).powi(q as i32);
                 }
                 baseline.push(c);
             }
         }
-        Fixed { y, baseline }
+        let held: Vec<Option<Vec<SparseCol>>> = vehicles
+            .iter()
+            .map(|veh| {
+                (!veh.free).then(|| {
+                    veh.taus
+                        .iter()
+                        .flat_map(|&tau| self.axle_columns(veh.v, tau, false).cols)
+                        .collect()
+                })
+            })
+            .collect();
+        let mut held_start = Vec::with_capacity(held.len());
+        let mut statics: Vec<&SparseCol> = Vec::new();
+        for h in &held {
+            held_start.push(statics.len());
+            statics.extend(h.iter().flatten());
+        }
+        statics.extend(&baseline);
+        let ns = statics.len();
+        let mut static_gram = DMatrix::<f64>::zeros(ns, ns);
+        for a in 0..ns {
+            for b in 0..=a {
+                let g = statics[a].dot(statics[b]);
+                static_gram[(a, b)] = g;
+                static_gram[(b, a)] = g;
+            }
+        }
+        let static_ty = statics.iter().map(|c| c.dot_dense(y.as_slice())).collect();
+        Fixed { y, baseline, held, held_start, static_gram, static_ty }
     }
 
-    fn evaluate(&self, vehicles: &[VehicleModel], fixed: &Fixed) -> Option<Eval> {
+    fn evaluate<'f>(&self, vehicles: &[VehicleModel], fixed: &'f Fixed) -> Option<Eval<'f>> {
         let n = self.rows();
         let m = self.n_lin(vehicles);
         if m == 0 || m >= n {
             return None;
         }
-        let mut columns: Vec<Vec<f64>> = Vec::with_capacity(m);
+        let mut columns: Vec<Cow<'f, SparseCol>> = Vec::with_capacity(m);
+        // Index of each static column (held or baseline) among `fixed`'s static columns.
+        let mut src: Vec<Option<usize>> = Vec::with_capacity(m);
         let mut axle_cols = Vec::new();
         // Columns of fixed vehicles (interferers): the ones that may be given up below.
         let mut of_fixed: Vec<bool> = Vec::with_capacity(m);
-        for veh in vehicles {
+        let mut derivs = Vec::new();
+        let pa = self.per_axle();
+        for (k, veh) in vehicles.iter().enumerate() {
             let mut per = Vec::new();
-            for &tau in &veh.taus {
+            let held = fixed.held.get(k).and_then(Option::as_ref).filter(|_| !veh.free);
+            for (i, &tau) in veh.taus.iter().enumerate() {
                 per.push((columns.len(), tau));
-                let cols = self.axle_columns(veh.v, tau, false).cols;
-                of_fixed.extend(std::iter::repeat_n(!veh.free, cols.len()));
-                columns.extend(cols);
+                match held {
+                    Some(h) => {
+                        columns.extend(h[i * pa..(i + 1) * pa].iter().map(Cow::Borrowed));
+                        let s0 = fixed.held_start[k] + i * pa;
+                        src.extend((s0..s0 + pa).map(Some));
+                    }
+                    None => {
+                        let c = self.axle_columns(veh.v, tau, veh.free);
+                        src.extend(std::iter::repeat_n(None, c.cols.len()));
+                        columns.extend(c.cols.into_iter().map(Cow::Owned));
+                        if veh.free {
+                            derivs.push((c.dtau, c.dv));
+                        }
+                    }
+                }
+                of_fixed.extend(std::iter::repeat_n(!veh.free, pa));
             }
             axle_cols.push(per);
         }
-        let mut columns: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
-        columns.extend(fixed.baseline.iter().map(Vec::as_slice));
+        let b0 = fixed.static_ty.len() - fixed.baseline.len();
+        src.extend((b0..b0 + fixed.baseline.len()).map(Some));
+        columns.extend(fixed.baseline.iter().map(Cow::Borrowed));
         of_fixed.resize(m, false);
         let y = &fixed.y;
         // Columns that vanish on this crop (an interferer outside it) carry no information:
         // they are left out and their amplitudes are zero.
-        let norms: Vec<f64> =
-            columns.iter().map(|c| c.iter().map(|x| x * x).sum::<f64>().sqrt()).collect();
+        let norms: Vec<f64> = columns.iter().map(|c| c.norm_squared().sqrt()).collect();
         let nmax = norms.iter().fold(0.0, |a: f64, b| a.max(*b));
         let mut keep: Vec<usize> = (0..m).filter(|&c| norms[c] > 1e-12 * nmax).collect();
         if keep.is_empty() || keep.len() >= n {
             return None;
         }
-        let unit = |keep: &[usize]| {
-            let mut phis = DMatrix::<f64>::zeros(n, keep.len());
-            for (c, &kc) in keep.iter().enumerate() {
-                let sc = 1.0 / norms[kc];
-                phis.column_mut(c).iter_mut().zip(columns[kc]).for_each(|(d, x)| *d = x * sc);
-            }
-            phis
-        };
         // Normal equations with column scaling: Φ̃ = Φ·S (unit columns), G = Φ̃ᵀΦ̃ = L·Lᵀ.
-        // Cheaper than a Householder QR of the tall Φ by a factor of ~4 and no explicit Q; the
-        // columns are smooth, local responses, and a pivot below MIN_PIVOT of the largest (a
-        // condition number of Φ̃ above ~1e7) is refused as singular, as the QR refused 1e-9.
-        let factor = |phis: &DMatrix<f64>| {
-            let chol = (phis.transpose() * phis).cholesky()?;
+        // Cheaper than a Householder QR of the tall Φ by a factor of ~4 and no explicit Q, and
+        // G's entries are the overlaps of local columns (`SparseCol::dot`); the columns are
+        // smooth, local responses, and a pivot below MIN_PIVOT of the largest (a condition
+        // number of Φ̃ above ~1e7) is refused as singular, as the QR refused 1e-9.
+        let factor = |keep: &[usize]| {
+            let k = keep.len();
+            let mut gram = DMatrix::<f64>::zeros(k, k);
+            for a in 0..k {
+                let sa = 1.0 / norms[keep[a]];
+                for b in 0..=a {
+                    let dot = match (src[keep[a]], src[keep[b]]) {
+                        (Some(i), Some(j)) => fixed.static_gram[(i, j)],
+                        _ => columns[keep[a]].dot(&columns[keep[b]]),
+                    };
+                    let g = dot * sa / norms[keep[b]];
+                    gram[(a, b)] = g;
+                    gram[(b, a)] = g;
+                }
+            }
+            let chol = gram.cholesky()?;
             let l = chol.l();
-            let k = phis.ncols();
             let dmax = (0..k).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
             let ok = dmax.is_finite()
                 && dmax > 0.0
                 && (0..k).all(|i| l[(i, i)].abs() >= MIN_PIVOT * dmax);
             ok.then_some(chol)
         };
-        let mut phis = unit(&keep);
-        let mut chol = factor(&phis);
+        let mut chol = factor(&keep);
         if chol.is_none() && keep.iter().any(|&c| of_fixed[c]) {
             // An interferer that barely reaches into the crop has its per-VSSB columns on the
             // same few edge rows: nearly collinear, and the fit of the vehicle being fitted
             // would be refused for it. Its dependent columns are given up instead.
+            let mut phis = DMatrix::<f64>::zeros(n, keep.len());
+            for (c, &kc) in keep.iter().enumerate() {
+                let sc = 1.0 / norms[kc];
+                let d = columns[kc].to_dense(n);
+                phis.column_mut(c).iter_mut().zip(d).for_each(|(p, x)| *p = x * sc);
+            }
             keep = independent_columns(&phis, &keep, &of_fixed)?;
-            phis = unit(&keep);
-            chol = factor(&phis);
+            chol = factor(&keep);
         }
         let chol = chol?;
-        let l = chol.l();
-        let mk = keep.len();
         let scale: Vec<f64> = keep.iter().map(|&c| 1.0 / norms[c]).collect();
-        let alpha_s = chol.solve(&phis.tr_mul(y));
-        // R = Lᵀ (Φ̃ = Q·R): R⁻¹ for the standard errors, rows scaled back to Φ's amplitudes.
-        let rinv_s = l.transpose().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
+        let rhs = DVector::from_iterator(
+            keep.len(),
+            keep.iter().zip(&scale).map(|(&c, sc)| {
+                src[c].map_or_else(|| columns[c].dot_dense(y.as_slice()), |i| fixed.static_ty[i])
+                    * sc
+            }),
+        );
+        let mut cols: Vec<Option<Cow<'f, SparseCol>>> = columns.into_iter().map(Some).collect();
+        let cols: Vec<Cow<'f, SparseCol>> = keep.iter().filter_map(|&c| cols[c].take()).collect();
+        let alpha_s = chol.solve(&rhs);
         let mut alpha = DVector::<f64>::zeros(m);
-        let mut rinv = DMatrix::<f64>::zeros(m, mk);
+        let mut resid = y.clone();
         for (c, &kc) in keep.iter().enumerate() {
             alpha[kc] = alpha_s[c] * scale[c];
-            rinv.set_row(kc, &(rinv_s.row(c) * scale[c]));
+            cols[c].axpy_into(-alpha[kc], resid.as_mut_slice());
         }
-        let resid = y - &phis * &alpha_s;
         let rss = resid.norm_squared();
-        Some(Eval { alpha, resid, phis, chol, rinv, rss, axle_cols })
+        Some(Eval { alpha, resid, cols, scale, keep, chol, rss, axle_cols, derivs })
     }
 
     fn free_count(vehicles: &[VehicleModel]) -> usize {
@@ -483,29 +603,44 @@ impl Problem<'_> {
         let mut d = DMatrix::<f64>::zeros(n, nt);
         let np = self.per_axle();
         let mut k = 0;
+        let mut derivs = ev.derivs.iter();
         for (veh, per) in vehicles.iter().zip(&ev.axle_cols) {
             if !veh.free {
                 continue;
             }
             let kv = veh.speed_free.then_some(k);
             k += usize::from(veh.speed_free);
-            for &(first, tau) in per {
-                let c = self.axle_columns(veh.v, tau, true);
+            for &(first, _) in per {
+                let Some((dtau, dv)) = derivs.next() else { break };
+                let ds = d.as_mut_slice();
                 for p in 0..np {
                     let a = ev.alpha[first + p];
-                    for row in 0..n {
-                        if let Some(kv) = kv {
-                            d[(row, kv)] += a * c.dv[p][row];
-                        }
-                        d[(row, k)] += a * c.dtau[p][row];
+                    if let Some(kv) = kv {
+                        dv[p].axpy_into(a, &mut ds[kv * n..(kv + 1) * n]);
                     }
+                    dtau[p].axpy_into(a, &mut ds[k * n..(k + 1) * n]);
                 }
                 k += 1;
             }
         }
-        // P⊥·D = D − Φ̃·G⁻¹·Φ̃ᵀ·D.
-        let coef = ev.chol.solve(&ev.phis.tr_mul(&d));
-        -(d - &ev.phis * coef)
+        // P⊥·D = D − Φ̃·G⁻¹·Φ̃ᵀ·D, with Φ̃ᵀ·D and Φ̃·C over the columns' runs.
+        let mk = ev.cols.len();
+        let mut ptd = DMatrix::<f64>::zeros(mk, nt);
+        for k in 0..nt {
+            let dk = &d.as_slice()[k * n..(k + 1) * n];
+            for (c, col) in ev.cols.iter().enumerate() {
+                ptd[(c, k)] = col.dot_dense(dk) * ev.scale[c];
+            }
+        }
+        let coef = ev.chol.solve(&ptd);
+        let ds = d.as_mut_slice();
+        for k in 0..nt {
+            let dk = &mut ds[k * n..(k + 1) * n];
+            for (c, col) in ev.cols.iter().enumerate() {
+                col.axpy_into(-coef[(c, k)] * ev.scale[c], dk);
+            }
+        }
+        -d
     }
 
     fn apply_step(&self, vehicles: &[VehicleModel], step: &DVector<f64>) -> Vec<VehicleModel> {
@@ -533,7 +668,7 @@ impl Problem<'_> {
             return None;
         }
         let mut cur = vehicles.to_vec();
-        let fixed = self.fixed();
+        let fixed = self.fixed(vehicles);
         let mut ev = self.evaluate(&cur, &fixed)?;
         let nt = Self::free_count(&cur);
         let mut lambda = 1e-3;
@@ -582,6 +717,7 @@ impl Problem<'_> {
         let mut v_se = Vec::new();
         let mut tau_se = Vec::new();
         let mut k = 0;
+        let rinv = ev.rinv(ev.alpha.len())?;
         for (veh, per) in cur.iter().zip(&ev.axle_cols) {
             // Mean load amplitude of each axle, and its standard error.
             let w = self.amp_weights();
@@ -593,10 +729,10 @@ impl Problem<'_> {
             amplitude_se.push(
                 per.iter()
                     .map(|(c, _)| {
-                        let mut row = DVector::<f64>::zeros(ev.rinv.ncols());
+                        let mut row = DVector::<f64>::zeros(rinv.ncols());
                         for (k, wk) in w.iter().enumerate() {
                             if *wk != 0.0 {
-                                row += ev.rinv.row(c + k).transpose() * *wk;
+                                row += rinv.row(c + k).transpose() * *wk;
                             }
                         }
                         (sigma2 * row.norm_squared()).sqrt()
@@ -663,15 +799,26 @@ fn cubic_bspline(x: f64) -> (f64, f64) {
     }
 }
 
-fn filter_blocks(lp: &Lowpass, c: &mut [f64], t_len: usize) {
-    for block in c.chunks_mut(t_len) {
-        if block.iter().all(|v| *v == 0.0) {
-            continue;
-        }
-        if let Ok(f) = lp.apply(block) {
-            block.copy_from_slice(&f);
-        }
-    }
+/// Filters each run of `c` (one per signal of `t_len` rows) as the data were: the run is
+/// spread over its whole signal first, as the filter's response is; a run the filter refuses
+/// is kept as it is.
+fn filter_runs(lp: &Lowpass, c: &mut SparseCol, t_len: usize) {
+    let runs: Vec<(usize, Vec<f64>)> = c
+        .runs()
+        .map(|(row, v)| {
+            if v.iter().all(|x| *x == 0.0) {
+                return (row, v.to_vec());
+            }
+            let start = row - row % t_len;
+            let mut block = vec![0.0; t_len];
+            block[row - start..row - start + v.len()].copy_from_slice(v);
+            match lp.apply(&block) {
+                Ok(f) => (start, f),
+                Err(_) => (row, v.to_vec()),
+            }
+        })
+        .collect();
+    c.replace_runs(runs);
 }
 
 /// Smallest pivot of the unit-column factor, relative to the largest, that is not singular.

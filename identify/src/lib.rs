@@ -41,6 +41,7 @@ pub mod fit;
 pub mod identifier;
 pub mod lowpass;
 pub mod pwl;
+mod sparse;
 mod vehicle;
 mod window;
 pub mod xcorr;

@@ -13,6 +13,8 @@ pub struct Pwl {
     values: Vec<f64>,
     /// `cum[k]` = ∫ from `knots[0]` to `knots[k]` (m·µε per unit amplitude).
     cum: Vec<f64>,
+    /// `slopes[k]`: slope of segment k (per m), kept so a sweep does not divide per point.
+    slopes: Vec<f64>,
 }
 
 impl Pwl {
@@ -34,7 +36,12 @@ impl Pwl {
             acc += 0.5 * (values[k] + values[k - 1]) * (knots[k] - knots[k - 1]);
             cum.push(acc);
         }
-        Some(Pwl { knots, values, cum })
+        let slopes = knots
+            .windows(2)
+            .zip(values.windows(2))
+            .map(|(x, y)| (y[1] - y[0]) / (x[1] - x[0]))
+            .collect();
+        Some(Pwl { knots, values, cum, slopes })
     }
 
     /// Builds from `(knot, value)` points in any order (sorted here; see [`Pwl::new`]).
@@ -76,10 +83,8 @@ impl Pwl {
 
     /// Value and slope at `s` on segment `k`.
     fn on_segment(&self, k: usize, s: f64) -> (f64, f64) {
-        let (x0, x1) = (self.knots[k], self.knots[k + 1]);
-        let (y0, y1) = (self.values[k], self.values[k + 1]);
-        let slope = (y1 - y0) / (x1 - x0);
-        (y0 + slope * (s - x0), slope)
+        let slope = self.slopes[k];
+        (self.values[k] + slope * (s - self.knots[k]), slope)
     }
 
     /// As [`Pwl::eval`] for increasing `s` in a loop: `hint` (start at 0) keeps the segment
