@@ -220,7 +220,7 @@ impl Identifier {
             type Kept = (FitResult, Vec<Vec<usize>>, Vec<VehicleModel>);
             let mut results: Vec<Option<Kept>> = vec![None; lane_vehicles.len()];
             // Interferers use the other vehicles' refined times: repeat when there are several.
-            let passes = if lane_vehicles.len() > 1 { 3 } else { 1 };
+            let passes = if lane_vehicles.len() > 1 { s.interferer_passes } else { 1 };
             for _pass in 0..passes {
                 for (k, lv) in lane_vehicles.iter().enumerate() {
                     let interferers = self.interferers(lv.chain, k, &lane_vehicles, &params);

@@ -183,6 +183,14 @@ pub struct IdentifySettings {
     /// road roughness, model error: a correlated residual) then buys little, while against
     /// white noise (ρ ≈ 0) the test is the plain BIC. Default on.
     pub group_split_effective_rows: bool,
+    /// Final fits of a window with several vehicles: each vehicle is fitted with the others
+    /// as interferers at their latest fitted times, in turn, this many rounds (1..=10; one
+    /// vehicle is fitted once). Each round costs a fit of every vehicle. Default 2: the
+    /// rounds need not converge, and a third one moved hard cases further off more often
+    /// than closer (`bwim eval --quick --seeds 3`, 504 cases, `identify/NOTES.md` session
+    /// 12: two-truck speed p95 33.5 → 25.0 %, single-truck class 68.5 → 69.4 %, but
+    /// two-truck axle count 41.0 → 38.9 %).
+    pub interferer_passes: usize,
 }
 
 impl Default for IdentifySettings {
@@ -224,6 +232,7 @@ impl Default for IdentifySettings {
             group_axle_min_load_ratio: 0.4,
             group_split_penalty: 0.3,
             group_split_effective_rows: true,
+            interferer_passes: 2,
         }
     }
 }
@@ -255,6 +264,9 @@ impl IdentifySettings {
                 "identify.max_axle_spacing_m",
                 "must be finite and larger than min_axle_spacing_m",
             ));
+        }
+        if !(1..=10).contains(&self.interferer_passes) {
+            return Err(SiteError::invalid("identify.interferer_passes", "must be 1..=10"));
         }
         if self.max_axles == 0 || self.max_axles > 64 {
             return Err(SiteError::invalid("identify.max_axles", "must be 1..=64"));

@@ -130,6 +130,22 @@ fn a_negative_split_gap_is_rejected() {
 }
 
 #[test]
+fn interferer_passes_are_bounded() {
+    let with = |n: i64| format!("{}\n[identify]\ninterferer_passes = {n}\n", paper_site_toml());
+    for bad in [0, 11] {
+        let e = err_of(&with(bad));
+        assert!(e.contains("identify.interferer_passes"), "{bad}: {e}");
+    }
+    let site = Site::from_toml_str(&with(3)).expect("three passes are valid");
+    assert_eq!(site.identify.interferer_passes, 3);
+    assert_eq!(
+        Site::from_toml_str(&paper_site_toml()).expect("paper").identify.interferer_passes,
+        2,
+        "the default"
+    );
+}
+
+#[test]
 fn classify_scheme_is_checked_and_a_table_file_is_read() {
     let site = Site::from_toml_str(&paper_site_toml()).expect("valid site");
     assert_eq!(site.classify.scheme, "fhwa13");
