@@ -12,11 +12,13 @@
 //! low-pass is given the model columns are filtered as the data were.
 //!
 //! The amplitudes α, β are linear: for given (v, τ) they are the least-squares solution
-//! (normal equations of the unit-scaled columns, Cholesky), and the cost is the projected residual ‖P⊥(v, τ) y‖². The nonlinear parameters of the
-//! vehicles marked free are found by Levenberg–Marquardt with Marquardt scaling on Kaufman's
-//! Jacobian J = −P⊥ (∂Φ/∂θ) α̂. Vehicles not free keep (v, τ) but their amplitudes are fitted
-//! (interferers: the other lane's axles seen on this chain). Standard errors come from
-//! σ̂² (ΦᵀΦ)⁻¹ and σ̂² (JᵀJ)⁻¹ with σ̂² = RSS / (N − parameters).
+//! (normal equations of the unit-scaled columns, Cholesky; each column is stored as its runs
+//! of nonzero rows, `SparseCol` in `sparse.rs`, and those of the vehicles held fixed are
+//! built once per fit), and the cost is the projected residual ‖P⊥(v, τ) y‖². The nonlinear
+//! parameters of the vehicles marked free are found by Levenberg–Marquardt with Marquardt
+//! scaling on Kaufman's Jacobian J = −P⊥ (∂Φ/∂θ) α̂. Vehicles not free keep (v, τ) but their
+//! amplitudes are fitted (interferers: the other lane's axles seen on this chain). Standard
+//! errors come from σ̂² (ΦᵀΦ)⁻¹ and σ̂² (JᵀJ)⁻¹ with σ̂² = RSS / (N − parameters).
 
 use std::borrow::Cow;
 
@@ -175,11 +177,11 @@ impl FitResult {
 
 /// One axle's model columns, each zero outside its response's reach (one run per signal).
 struct Columns {
-    /// Per axle, per p: model column over all signals.
+    /// Per amplitude group and load term: the model column over all signals.
     cols: Vec<SparseCol>,
-    /// Per axle, per p: ∂/∂τ (empty without derivatives).
+    /// The same columns' ∂/∂τ (empty without derivatives).
     dtau: Vec<SparseCol>,
-    /// Per axle, per p: ∂/∂v (empty without derivatives).
+    /// The same columns' ∂/∂v (empty without derivatives).
     dv: Vec<SparseCol>,
 }
 
