@@ -80,7 +80,7 @@ fn run_threads(
     samples: Vec<f32>,
     block: usize,
     records: Vec<std::path::PathBuf>,
-) -> Vec<VehicleRecord> {
+) -> (Vec<VehicleRecord>, bwim_stages::IdentifyReport) {
     let bus = BusConfig::with_prefix(prefix);
     let (ready_tx, ready_rx) = mpsc::channel::<&'static str>();
     let settings = StageSettings::default();
@@ -142,7 +142,7 @@ fn run_threads(
     assert_eq!(w.events, f.events, "weigh joined every event");
     assert_eq!(w.incomplete_joins, 0);
     drop(source);
-    w.records
+    (w.records, i)
 }
 
 #[test]
@@ -167,8 +167,15 @@ fn stage_threads_give_the_pipelines_records() {
         std::fs::create_dir_all(&dir).expect("temp dir");
         let files: Vec<_> = ["r.jsonl", "r.csv", "r.sqlite"].iter().map(|f| dir.join(f)).collect();
         // Another block size than the reference: the detector is block-size independent.
-        let got = run_threads(&p, &site, samples, 300, files.clone());
+        let (got, _) = run_threads(&p, &site, samples.clone(), 300, files.clone());
         assert_eq!(got, expected, "stage threads vs in-process pipeline");
+        // The source sends flat out, so events wait for identify: with four threads they are
+        // identified several at once, and the records must not change.
+        let mut four = site.clone();
+        four.identify.stage_threads = 4;
+        let (got4, report) = run_threads(&format!("{p}t4"), &four, samples, 300, Vec::new());
+        assert!(report.identified_in_parallel > 0, "no event waited: {report:?}");
+        assert_eq!(got4, expected, "four identify threads vs in-process pipeline");
         for f in &files {
             let back = read_records(f).expect("read sink");
             assert_eq!(back, expected, "sink {}", f.display());

@@ -191,6 +191,10 @@ pub struct IdentifySettings {
     /// 12: two-truck speed p95 33.5 → 25.0 %, single-truck class 68.5 → 69.4 %, but
     /// two-truck axle count 41.0 → 38.9 %).
     pub interferer_passes: usize,
+    /// The identify stage identifies up to this many waiting events at once, one thread each
+    /// (1..=8; the records are the same for any number: each window is identified on its
+    /// own). Default 2.
+    pub stage_threads: usize,
 }
 
 impl Default for IdentifySettings {
@@ -233,6 +237,7 @@ impl Default for IdentifySettings {
             group_split_penalty: 0.3,
             group_split_effective_rows: true,
             interferer_passes: 2,
+            stage_threads: 2,
         }
     }
 }
@@ -264,6 +269,9 @@ impl IdentifySettings {
                 "identify.max_axle_spacing_m",
                 "must be finite and larger than min_axle_spacing_m",
             ));
+        }
+        if !(1..=8).contains(&self.stage_threads) {
+            return Err(SiteError::invalid("identify.stage_threads", "must be 1..=8"));
         }
         if !(1..=10).contains(&self.interferer_passes) {
             return Err(SiteError::invalid("identify.interferer_passes", "must be 1..=10"));

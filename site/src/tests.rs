@@ -130,19 +130,25 @@ fn a_negative_split_gap_is_rejected() {
 }
 
 #[test]
-fn interferer_passes_are_bounded() {
-    let with = |n: i64| format!("{}\n[identify]\ninterferer_passes = {n}\n", paper_site_toml());
-    for bad in [0, 11] {
-        let e = err_of(&with(bad));
-        assert!(e.contains("identify.interferer_passes"), "{bad}: {e}");
+fn identify_counts_are_bounded() {
+    // (key, values refused, a value taken, the default)
+    let cases = [("interferer_passes", [0, 11], 3, 2), ("stage_threads", [0, 9], 1, 2)];
+    for (key, bad, good, default) in cases {
+        let with = |n: i64| format!("{}\n[identify]\n{key} = {n}\n", paper_site_toml());
+        for b in bad {
+            let e = err_of(&with(b));
+            assert!(e.contains(&format!("identify.{key}")), "{key} = {b}: {e}");
+        }
+        let read = |text: &str| {
+            let site = Site::from_toml_str(text).expect("valid");
+            match key {
+                "interferer_passes" => site.identify.interferer_passes,
+                _ => site.identify.stage_threads,
+            }
+        };
+        assert_eq!(read(&with(good)), good as usize, "{key}");
+        assert_eq!(read(&paper_site_toml()), default, "{key}: the default");
     }
-    let site = Site::from_toml_str(&with(3)).expect("three passes are valid");
-    assert_eq!(site.identify.interferer_passes, 3);
-    assert_eq!(
-        Site::from_toml_str(&paper_site_toml()).expect("paper").identify.interferer_passes,
-        2,
-        "the default"
-    );
 }
 
 #[test]

@@ -10,6 +10,12 @@
 //! buffer was full, or lost with a crashed filter), every skipped id is answered at once with
 //! a `NOT_RECEIVED` placeholder, so the weigher reports it as a gap without waiting.
 //! End of stream: forwarded as an `END_OF_STREAM` axles record; the loop ends.
+//!
+//! Threads (`identify.stage_threads`): when events are already waiting (a replay faster than
+//! real time, a backlog after a burst), up to that many are taken at once and identified in
+//! parallel, one thread each; they are then handled in their order exactly as one by one
+//! (the identification of a window does not depend on any other), so the records and their
+//! order are the same for any thread count. A lone event is identified on the stage's thread.
 
 use std::cell::RefCell;
 
@@ -50,6 +56,8 @@ pub struct IdentifyReport {
     pub not_received: u64,
     /// The end of stream was seen and forwarded.
     pub end_of_stream: bool,
+    /// Events identified on a thread of their own alongside others (`identify.stage_threads`).
+    pub identified_in_parallel: u64,
 }
 
 /// The identify stage's state.
@@ -128,6 +136,26 @@ impl IdentifyState {
         }
     }
 
+    /// Identifies one event window (no state changed, no record sent): the records, and
+    /// the error when the identification failed or the window was malformed.
+    fn identified(&self, h: &EventHeader, data: &[f32]) -> Identified {
+        match EventView::new(h, data, self.channels) {
+            Ok(view) => {
+                let (records, error) = self.step.axles(&view);
+                Identified { records, error: error.map(|e| format!("event {}: {e}", h.event_id)) }
+            }
+            Err(e) => {
+                Identified { records: vec![no_vehicle_record(h)], error: Some(e.to_string()) }
+            }
+        }
+    }
+
+    /// Whether [`Self::on_event`] identifies this event (it is neither an end of stream nor a
+    /// gap).
+    fn needs_identification(h: &EventHeader) -> bool {
+        h.flags & (event_flags::END_OF_STREAM | event_flags::GAP) == 0
+    }
+
     /// Handles one event (header and window read in place).
     pub fn on_event<S: Service>(
         &mut self,
@@ -135,7 +163,20 @@ impl IdentifyState {
         data: &[f32],
         out: &AxlesPublisher<S>,
     ) -> Flow {
-        let t_in = clock::monotonic_ns();
+        self.on_event_identified(h, data, out, None, clock::monotonic_ns())
+    }
+
+    /// [`Self::on_event`] with the window's identification already done (`pre`, as
+    /// [`Self::identified`] gives it), or done here when `None`; `t_in` is when the event was
+    /// received (the trace's identify `in`).
+    fn on_event_identified<S: Service>(
+        &mut self,
+        h: &EventHeader,
+        data: &[f32],
+        out: &AxlesPublisher<S>,
+        pre: Option<Identified>,
+        t_in: u64,
+    ) -> Flow {
         self.skipped_before(h.event_id, out, t_in);
         if h.flags & event_flags::END_OF_STREAM != 0 {
             self.send(out, end_of_stream_axles(h.event_id, h.trace), t_in);
@@ -157,30 +198,26 @@ impl IdentifyState {
             return Flow::Continue;
         }
         self.report.events += 1;
-        let records = match EventView::new(h, data, self.channels) {
-            Ok(view) => {
-                let (records, error) = self.step.axles(&view);
-                if let Some(e) = error {
-                    self.report.failures += 1;
-                    log_warn!("event {}: {e}", h.event_id);
-                } else if !records.iter().any(is_vehicle) {
-                    self.report.no_vehicle += 1;
-                    log_debug!("event {}: no vehicle found", h.event_id);
-                }
-                records
-            }
-            Err(e) => {
-                self.report.failures += 1;
-                log_warn!("{e}");
-                vec![no_vehicle_record(h)]
-            }
-        };
+        let Identified { records, error } = pre.unwrap_or_else(|| self.identified(h, data));
+        if let Some(e) = error {
+            self.report.failures += 1;
+            log_warn!("{e}");
+        } else if !records.iter().any(is_vehicle) {
+            self.report.no_vehicle += 1;
+            log_debug!("event {}: no vehicle found", h.event_id);
+        }
         self.report.vehicles += records.iter().filter(|r| is_vehicle(r)).count() as u64;
         for r in records {
             self.send(out, r, t_in);
         }
         Flow::Continue
     }
+}
+
+/// One event's identification: its records and, when it failed, what went wrong.
+struct Identified {
+    records: Vec<AxlesRecord>,
+    error: Option<String>,
 }
 
 /// The longest jump of the event ids answered id by id. Far more than any buffer holds; a
@@ -243,6 +280,7 @@ where
     input.update_connections()?;
     let output = ax.publisher()?;
     let state = RefCell::new(IdentifyState::new(site)?);
+    let threads = site.identify.stage_threads.max(1);
     if let Some(n) = resume.skip_through_event {
         state.borrow_mut().accounted_through(n);
     }
@@ -253,18 +291,61 @@ where
             "events (a quiet road, or the filter stage)",
             settings.silence_warn.unwrap_or_default(),
         );
+        let skipped = |h: &EventHeader| {
+            h.flags & event_flags::END_OF_STREAM == 0
+                && resume.skip_through_event.is_some_and(|n| h.event_id <= n)
+        };
         let mut inlet = on_sample(&input, |s| {
             silence.heard();
-            let h = *s.user_header();
-            let skip = h.flags & event_flags::END_OF_STREAM == 0
-                && resume.skip_through_event.is_some_and(|n| h.event_id <= n);
-            if skip {
-                return Flow::Continue;
+            // The events already waiting, up to one per thread, in their order.
+            let mut batch = vec![(s, clock::monotonic_ns())];
+            while batch.len() < threads {
+                match input.receive() {
+                    Ok(Some(next)) => batch.push((next, clock::monotonic_ns())),
+                    // An error is the drain's to report, at its next receive.
+                    Ok(None) | Err(_) => break,
+                }
             }
-            let flow = state.borrow_mut().on_event(&h, s.payload(), &output);
-            heap.after_input();
-            settings.pause_after_input();
-            flow
+            let mut pre: Vec<Option<Identified>> = Vec::with_capacity(batch.len());
+            pre.resize_with(batch.len(), || None);
+            let todo: Vec<(usize, EventHeader, &[f32])> = batch
+                .iter()
+                .enumerate()
+                .map(|(i, (s, _))| (i, *s.user_header(), s.payload()))
+                .filter(|(_, h, _)| IdentifyState::needs_identification(h) && !skipped(h))
+                .collect();
+            if todo.len() > 1 {
+                state.borrow_mut().report.identified_in_parallel += todo.len() as u64;
+                let st = state.borrow();
+                let st: &IdentifyState = &st;
+                std::thread::scope(|scope| {
+                    // The first on this thread, the others on one thread each.
+                    let jobs: Vec<_> = todo[1..]
+                        .iter()
+                        .map(|&(i, h, data)| (i, scope.spawn(move || st.identified(&h, data))))
+                        .collect();
+                    let (i0, h0, data0) = todo[0];
+                    pre[i0] = Some(st.identified(&h0, data0));
+                    for (i, job) in jobs {
+                        // A panic in a worker is identify's panic, as it would be one by one.
+                        pre[i] = Some(job.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+                    }
+                });
+            }
+            for ((s, t_in), pre) in batch.iter().zip(pre) {
+                let h = *s.user_header();
+                if skipped(&h) {
+                    continue;
+                }
+                let flow =
+                    state.borrow_mut().on_event_identified(&h, s.payload(), &output, pre, *t_in);
+                heap.after_input();
+                settings.pause_after_input();
+                if flow == Flow::Stop {
+                    return Flow::Stop;
+                }
+            }
+            Flow::Continue
         });
         if resume.input_ended {
             // A restart after the end of the event stream: take what the service's history
