@@ -193,7 +193,8 @@ pub struct IdentifySettings {
     pub interferer_passes: usize,
     /// The identify stage identifies up to this many waiting events at once, one thread each
     /// (1..=8; the records are the same for any number: each window is identified on its
-    /// own). Default 2.
+    /// own). Default 1: with 2, `tests/pipeline_e2e.rs`'s external-weigh test failed 1 run in
+    /// 3 here (the alternative weigher weighed nothing; not diagnosed), at 1 never.
     pub stage_threads: usize,
 }
 
@@ -237,7 +238,7 @@ impl Default for IdentifySettings {
             group_split_penalty: 0.3,
             group_split_effective_rows: true,
             interferer_passes: 2,
-            stage_threads: 2,
+            stage_threads: 1,
         }
     }
 }
