@@ -209,12 +209,11 @@ impl Columns {
         fn run(v: &mut [SparseCol], row: usize, len: usize) -> Vec<&mut [f64]> {
             v.iter_mut().map(|c| c.push_run(row, len)).collect()
         }
-        let nd = self.dtau.len().min(cs.end);
-        let d0 = cs.start.min(nd);
+        let ds = if self.dtau.is_empty() { 0..0 } else { cs.clone() };
         (
-            run(&mut self.cols[cs.clone()], row, len),
-            run(&mut self.dtau[d0..nd], row, len),
-            run(&mut self.dv[d0..nd], row, len),
+            run(&mut self.cols[cs], row, len),
+            run(&mut self.dtau[ds.clone()], row, len),
+            run(&mut self.dv[ds], row, len),
         )
     }
 }
@@ -234,6 +233,8 @@ struct Fixed {
     static_gram: DMatrix<f64>,
     /// Dot products of the static columns with `y`.
     static_ty: Vec<f64>,
+    /// Norms of the static columns.
+    static_norms: Vec<f64>,
 }
 
 struct Eval<'f> {
@@ -257,10 +258,10 @@ struct Eval<'f> {
 
 impl Eval<'_> {
     /// R⁻¹ (unit columns Φ̃ = Q·R, R = Lᵀ) with its rows scaled back to Φ's amplitudes and
-    /// placed at the model's column indices (`m` rows, zero for the columns left out): the
-    /// amplitudes' covariance is σ̂²·R⁻¹R⁻ᵀ.
-    fn rinv(&self, m: usize) -> Option<DMatrix<f64>> {
-        let mk = self.keep.len();
+    /// placed at the model's column indices (one row per amplitude, zero for the columns left
+    /// out): the amplitudes' covariance is σ̂²·R⁻¹R⁻ᵀ.
+    fn rinv(&self) -> Option<DMatrix<f64>> {
+        let (m, mk) = (self.alpha.len(), self.keep.len());
         let rinv_s =
             self.chol.l().transpose().solve_upper_triangular(&DMatrix::identity(mk, mk))?;
         let mut rinv = DMatrix::<f64>::zeros(m, mk);
@@ -477,7 +478,8 @@ impl Problem<'_> {
             }
         }
         let static_ty = statics.iter().map(|c| c.dot_dense(y.as_slice())).collect();
-        Fixed { y, baseline, held, held_start, static_gram, static_ty }
+        let static_norms = statics.iter().map(|c| c.norm_squared().sqrt()).collect();
+        Fixed { y, baseline, held, held_start, static_gram, static_ty, static_norms }
     }
 
     fn evaluate<'f>(&self, vehicles: &[VehicleModel], fixed: &'f Fixed) -> Option<Eval<'f>> {
@@ -496,7 +498,9 @@ impl Problem<'_> {
         let pa = self.per_axle();
         for (k, veh) in vehicles.iter().enumerate() {
             let mut per = Vec::new();
-            let held = fixed.held.get(k).and_then(Option::as_ref).filter(|_| !veh.free);
+            // Held iff not free: `fixed` was built from these vehicles, and a step moves only
+            // the free ones.
+            let held = fixed.held.get(k).and_then(Option::as_ref);
             for (i, &tau) in veh.taus.iter().enumerate() {
                 per.push((columns.len(), tau));
                 match held {
@@ -525,7 +529,11 @@ impl Problem<'_> {
         let y = &fixed.y;
         // Columns that vanish on this crop (an interferer outside it) carry no information:
         // they are left out and their amplitudes are zero.
-        let norms: Vec<f64> = columns.iter().map(|c| c.norm_squared().sqrt()).collect();
+        let norms: Vec<f64> = columns
+            .iter()
+            .zip(&src)
+            .map(|(c, s)| s.map_or_else(|| c.norm_squared().sqrt(), |i| fixed.static_norms[i]))
+            .collect();
         let nmax = norms.iter().fold(0.0, |a: f64, b| a.max(*b));
         let mut keep: Vec<usize> = (0..m).filter(|&c| norms[c] > 1e-12 * nmax).collect();
         if keep.is_empty() || keep.len() >= n {
@@ -582,8 +590,13 @@ impl Problem<'_> {
                     * sc
             }),
         );
-        let mut cols: Vec<Option<Cow<'f, SparseCol>>> = columns.into_iter().map(Some).collect();
-        let cols: Vec<Cow<'f, SparseCol>> = keep.iter().filter_map(|&c| cols[c].take()).collect();
+        // `keep` is increasing: the kept columns in order.
+        let mut kept = keep.iter().peekable();
+        let cols: Vec<Cow<'f, SparseCol>> = columns
+            .into_iter()
+            .enumerate()
+            .filter_map(|(c, col)| kept.next_if_eq(&&c).map(|_| col))
+            .collect();
         let alpha_s = chol.solve(&rhs);
         let mut alpha = DVector::<f64>::zeros(m);
         let mut resid = y.clone();
@@ -719,7 +732,7 @@ impl Problem<'_> {
         let mut v_se = Vec::new();
         let mut tau_se = Vec::new();
         let mut k = 0;
-        let rinv = ev.rinv(ev.alpha.len())?;
+        let rinv = ev.rinv()?;
         for (veh, per) in cur.iter().zip(&ev.axle_cols) {
             // Mean load amplitude of each axle, and its standard error.
             let w = self.amp_weights();

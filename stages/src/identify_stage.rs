@@ -306,8 +306,7 @@ where
                     Ok(None) | Err(_) => break,
                 }
             }
-            let mut pre: Vec<Option<Identified>> = Vec::with_capacity(batch.len());
-            pre.resize_with(batch.len(), || None);
+            let mut pre: Vec<Option<Identified>> = batch.iter().map(|_| None).collect();
             let todo: Vec<(usize, EventHeader, &[f32])> = batch
                 .iter()
                 .enumerate()
