@@ -12,7 +12,8 @@ with the weighing signal the sum of the lane's weighing channels (microstrain) o
 baseline-removed event window and IL the lane's weighing influence line (microstrain per kN).
 
 Usage:  python3 alt_weigh.py --site SITE.toml --prefix PREFIX
-Prints `READY weigh` once its ports exist; exits 0 after the end of stream or on SIGINT/SIGTERM.
+Prints `READY weigh` once its ports exist; exits 0 on SIGINT/SIGTERM, or after the end of stream
+once its readers have left (its records live in its shared memory until they are read).
 """
 
 import argparse
@@ -308,6 +309,15 @@ def main():
         end = VehicleRecord()
         end.flags = VEHICLE_END_OF_STREAM
         send(end)
+        # The records live in this publisher's shared memory: stay until every reader (the
+        # `bwim run` monitor, a recorder) has taken them and left, as every bwim stage does
+        # (bus/CONTRACT.md, "End of stream"); leaving at once can lose them.
+        t0 = time.monotonic()
+        while ve.dynamic_config.number_of_subscribers > 0 and time.monotonic() - t0 < 3600:
+            try:
+                node.wait(iox2.Duration.from_millis(20))
+            except iox2.NodeWaitFailure:  # SIGINT/SIGTERM
+                break
     print(f"alt_weigh.py: {sent} vehicles; {len(pending_events)} events and "
           f"{len(pending_axles)} axle sets unjoined", file=sys.stderr)
 

@@ -219,10 +219,11 @@ fn external_weigh_is_replaced_by_the_rust_alternative() {
         let run = run.wait_with_output().expect("bwim run");
         let stdout = String::from_utf8_lossy(&run.stdout);
         let stderr = String::from_utf8_lossy(&run.stderr);
-        assert!(run.status.success(), "bwim run failed:\n{stdout}\n{stderr}");
-        assert!(alt.status.success(), "alt weigh failed: {}", String::from_utf8_lossy(&alt.stderr));
+        let alt_err = String::from_utf8_lossy(&alt.stderr);
+        assert!(run.status.success(), "bwim run failed:\n{stdout}\n{stderr}\nalt: {alt_err}");
+        assert!(alt.status.success(), "alt weigh failed: {alt_err}");
         assert_eq!(String::from_utf8_lossy(&alt.stdout).trim(), "READY weigh");
-        assert_eq!(weighed(&stdout), Some(ours.len() as u64), "{stdout}\n{stderr}");
+        assert_eq!(weighed(&stdout), Some(ours.len() as u64), "{stdout}\n{stderr}\nalt: {alt_err}");
         // The same vehicles (identification is shared), weighed by the area method.
         let rows = vehicle_rows(&stdout);
         let expected: Vec<(u64, u32, u32, String)> = ours

@@ -21,6 +21,7 @@ pub mod clock;
 mod config;
 mod error;
 pub mod leftovers;
+pub mod linger;
 pub mod services;
 mod stage;
 pub mod wire;

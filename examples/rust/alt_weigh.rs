@@ -14,7 +14,8 @@
 //! the area.
 //!
 //! Usage: `bwim-alt-weigh --site SITE.toml --prefix PREFIX`; prints `READY weigh` once its
-//! ports exist; exits 0 after the end of stream or on SIGINT/SIGTERM.
+//! ports exist; exits 0 on SIGINT/SIGTERM, or after the end of stream once its readers have
+//! left (its records live in its shared memory until they are read).
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -22,6 +23,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use bwim_bus::iceoryx2::prelude::ipc;
+use bwim_bus::linger::linger_after_end;
 use bwim_bus::{
     AxlesRecord, BusConfig, EventHeader, Flow, Stage, StageSettings, Trace, VehicleRecord,
     axle_flags, clock, event_flags, on_sample, run_stage, services, vehicle_flags,
@@ -219,6 +221,10 @@ fn run(args: &Args) -> Result<()> {
     if j.ended() {
         let end = VehicleRecord { flags: vehicle_flags::END_OF_STREAM, ..Default::default() };
         output.send(&end)?;
+        // The records live in this publisher's shared memory: stay until every reader (the
+        // `bwim run` monitor, a recorder) has taken them and left, as every bwim stage does
+        // (`bus/CONTRACT.md`, "End of stream"); leaving at once loses them.
+        linger_after_end(&node, || ve.subscriber_count(), || output.serve_history());
     }
     eprintln!(
         "bwim-alt-weigh: {exit:?}: {} vehicles; {} events and {} axle sets left unjoined",

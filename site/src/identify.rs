@@ -193,8 +193,9 @@ pub struct IdentifySettings {
     pub interferer_passes: usize,
     /// The identify stage identifies up to this many waiting events at once, one thread each
     /// (1..=8; the records are the same for any number: each window is identified on its
-    /// own). Default 1: with 2, `tests/pipeline_e2e.rs`'s external-weigh test failed 1 run in
-    /// 3 here (the alternative weigher weighed nothing; not diagnosed), at 1 never.
+    /// own). Default 2, one per core of the roadside PC this is built for: a backlog (a
+    /// replay, a burst) is then worked off about 1.2× faster (`bwim bench`, README); a lone
+    /// event stays on one thread.
     pub stage_threads: usize,
 }
 
@@ -238,7 +239,7 @@ impl Default for IdentifySettings {
             group_split_penalty: 0.3,
             group_split_effective_rows: true,
             interferer_passes: 2,
-            stage_threads: 1,
+            stage_threads: 2,
         }
     }
 }

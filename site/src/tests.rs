@@ -132,7 +132,7 @@ fn a_negative_split_gap_is_rejected() {
 #[test]
 fn identify_counts_are_bounded() {
     // (key, values refused, a value taken, the default)
-    let cases = [("interferer_passes", [0, 11], 3, 2), ("stage_threads", [0, 9], 2, 1)];
+    let cases = [("interferer_passes", [0, 11], 3, 2), ("stage_threads", [0, 9], 4, 2)];
     for (key, bad, good, default) in cases {
         let with = |n: i64| format!("{}\n[identify]\n{key} = {n}\n", paper_site_toml());
         for b in bad {

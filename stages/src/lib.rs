@@ -25,7 +25,7 @@ pub mod filter_stage;
 pub mod heap;
 pub mod identify_stage;
 pub mod latency;
-pub mod linger;
+pub use bwim_bus::linger;
 pub mod log;
 pub mod pacing;
 pub mod process;

@@ -6,12 +6,13 @@
 //! the end of stream therefore keeps its ports until no subscriber of its output remains (each
 //! downstream stage leaves after handling the end of stream), at most `max`, or until a
 //! termination is requested. The wait is a few sleeps of the node (signals handled), only at
-//! the end of a stream.
+//! the end of a stream. Every process that publishes on the bus owes its readers this wait
+//! (`bus/CONTRACT.md`, "End of stream"), a plugged-in stage as much as ours.
 
 use core::time::Duration;
 
-use bwim_bus::iceoryx2::node::{Node, NodeWaitFailure};
-use bwim_bus::iceoryx2::service::Service;
+use iceoryx2::node::{Node, NodeWaitFailure};
+use iceoryx2::service::Service;
 
 /// Default longest linger: an hour, i.e. until the readers are gone or a signal comes (a
 /// slow identification can take long over a backlog of events; leaving earlier could lose
@@ -59,11 +60,11 @@ pub fn linger_serving<S: Service>(
             serve();
             served = std::time::Instant::now();
         }
-        if start.elapsed() >= max || bwim_bus::termination_requested() {
+        if start.elapsed() >= max || crate::termination_requested() {
             return false;
         }
         if let Err(NodeWaitFailure::TerminationRequest) = node.wait(Duration::from_millis(5)) {
-            bwim_bus::request_termination();
+            crate::request_termination();
             return false;
         }
     }
