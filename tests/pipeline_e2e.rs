@@ -15,7 +15,7 @@ mod pipeline_support;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
 use bwim_bus::leftovers;
@@ -197,6 +197,27 @@ fn vehicle_rows(stdout: &str) -> Vec<(u64, u32, u32, String, f64)> {
         .collect()
 }
 
+/// `bwim run --external weigh` on the replay of `rec` with the Rust alternative weigher
+/// (`alt_args` added to its command line) attached: (bwim run's output, the weigher's).
+fn run_with_alt_weigher(
+    ctx: &Ctx,
+    site: &Path,
+    rec: &Path,
+    run_dir: &str,
+    alt_args: &[&str],
+) -> (Output, Output) {
+    let mut run = ctx.command(env!("CARGO_BIN_EXE_bwim"));
+    run.args(["run", "--prefix", &ctx.prefix, "--run-dir", &s(&ctx.path(run_dir))])
+        .args(["--site", &s(site), "--source", "replay", &s(rec), "--external", "weigh"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let run = ctx.spawn(&mut run);
+    let mut alt = ctx.command(env!("CARGO_BIN_EXE_bwim-alt-weigh"));
+    alt.args(["--site", &s(site), "--prefix", &ctx.prefix]).args(alt_args);
+    let alt = ctx.output(&mut alt);
+    (run.wait_with_output().expect("bwim run"), alt)
+}
+
 #[test]
 fn external_weigh_is_replaced_by_the_rust_alternative() {
     watchdog("ext", WATCHDOG_S, |ctx| {
@@ -207,16 +228,7 @@ fn external_weigh_is_replaced_by_the_rust_alternative() {
         let ours = read_jsonl(&ours);
         assert!(!ours.is_empty());
 
-        let mut run = ctx.command(env!("CARGO_BIN_EXE_bwim"));
-        run.args(["run", "--prefix", &ctx.prefix, "--run-dir", &s(&ctx.path("run2"))])
-            .args(["--site", &s(&site), "--source", "replay", &s(&rec), "--external", "weigh"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped());
-        let run = ctx.spawn(&mut run);
-        let mut alt = ctx.command(env!("CARGO_BIN_EXE_bwim-alt-weigh"));
-        alt.args(["--site", &s(&site), "--prefix", &ctx.prefix]);
-        let alt = ctx.output(&mut alt);
-        let run = run.wait_with_output().expect("bwim run");
+        let (run, alt) = run_with_alt_weigher(ctx, &site, &rec, "run2", &[]);
         let stdout = String::from_utf8_lossy(&run.stdout);
         let stderr = String::from_utf8_lossy(&run.stderr);
         let alt_err = String::from_utf8_lossy(&alt.stderr);
@@ -234,6 +246,25 @@ fn external_weigh_is_replaced_by_the_rust_alternative() {
             rows.iter().map(|r| (r.0, r.1, r.2, r.3.clone())).collect();
         assert_eq!(got, expected, "{stdout}");
         assert!(rows.iter().all(|r| r.4.is_finite() && r.4 >= 0.0), "{rows:?}");
+    });
+}
+
+#[test]
+fn an_external_weigher_that_leaves_at_once_ends_the_run() {
+    watchdog("extgone", WATCHDOG_S, |ctx| {
+        let (site, rec) = simulate(ctx, N, SEED);
+        // It exits right after its end of stream, its records perhaps unread (lost with its
+        // shared memory).
+        let (run, alt) = run_with_alt_weigher(ctx, &site, &rec, "run", &["--no-linger"]);
+        assert!(alt.status.success(), "alt weigh failed: {}", String::from_utf8_lossy(&alt.stderr));
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        // The run ends on the publisher's leaving (or its end marker, when it was read in
+        // time), not on the supervisor's idle limit, which fails the run as stalled.
+        assert!(run.status.success(), "bwim run failed:\n{stdout}\n{stderr}");
+        assert!(!stderr.contains("stalled"), "{stderr}");
+        let n = weighed(&stdout).expect("the vehicle count line");
+        assert!(n <= N as u64 + 1, "{stdout}");
     });
 }
 

@@ -41,6 +41,11 @@ struct Args {
     /// iceoryx2 prefix of the pipeline to join.
     #[arg(long, default_value = "bwim_")]
     prefix: String,
+    /// Exit right after the end of stream instead of waiting for the readers to leave, as a
+    /// careless plugged-in stage would (its unread records are then lost): for the test that
+    /// `bwim run` still ends promptly.
+    #[arg(long, hide = true)]
+    no_linger: bool,
 }
 
 /// Per lane: the channel indices of its weighing signal and the area of its influence line.
@@ -224,7 +229,9 @@ fn run(args: &Args) -> Result<()> {
         // The records live in this publisher's shared memory: stay until every reader (the
         // `bwim run` monitor, a recorder) has taken them and left, as every bwim stage does
         // (`bus/CONTRACT.md`, "End of stream"); leaving at once loses them.
-        linger_after_end(&node, || ve.subscriber_count(), || output.serve_history());
+        if !args.no_linger {
+            linger_after_end(&node, || ve.subscriber_count(), || output.serve_history());
+        }
     }
     eprintln!(
         "bwim-alt-weigh: {exit:?}: {} vehicles; {} events and {} axle sets left unjoined",

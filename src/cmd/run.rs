@@ -655,7 +655,7 @@ pub fn execute(plan: &Plan) -> Result<Report> {
         status_every: plan.status_every,
     };
     let monitor = Monitor::start::<ipc::Service>(config, watch, is_end_marker, sup.sender())?;
-    let result = supervise_processes(plan, &mut sup, monitor.progress());
+    let result = supervise_processes(plan, &mut sup, &monitor);
     let killed = sup.shutdown();
     let progress = monitor.progress();
     let mut seen = monitor.finish()?;
@@ -778,8 +778,9 @@ fn respawn_hook(plan: &Plan, progress: SharedProgress) -> supervise::RespawnHook
 fn supervise_processes(
     plan: &Plan,
     sup: &mut Supervisor,
-    progress: SharedProgress,
+    monitor: &Monitor,
 ) -> Result<(Outcome, Duration)> {
+    let progress = monitor.progress();
     let external = |s: &str| plan.external.iter().any(|e| e == s);
     let consumers: Vec<ChildSpec> = ["weigh", "identify", "filter"]
         .iter()
@@ -815,6 +816,9 @@ fn supervise_processes(
                 || output_publishers(&node, stage).unwrap_or(0) > 0,
             )?;
             eprintln!("bwim run: external {stage} connected");
+            if stage == "weigh" {
+                monitor.publisher_seen();
+            }
         }
     }
     let started = Instant::now();

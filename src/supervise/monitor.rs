@@ -5,8 +5,9 @@
 //! It runs on a thread of its own with its own node (ports are not `Send`), blocks on the bus
 //! stage loop, and ends when its stop flag is set (then drains what is left) or on a
 //! termination request. It notices the end of an external weigher's stream: once a publisher
-//! was seen on **vehicle** and none is left, or a record carries the end-of-stream flag, it
-//! sends [`Wake::StreamEnded`].
+//! was seen on **vehicle** (by the monitor, or by `bwim run` waiting for the external stage:
+//! [`Monitor::publisher_seen`]) and none is left, or a record carries the end-of-stream flag,
+//! it sends [`Wake::StreamEnded`].
 //!
 //! With `watch_events` it also keeps the books of the run (see `bus/CONTRACT.md`, "Gaps"):
 //! every header on **event** (ids, windows) and every outcome on **vehicle** (a vehicle record,
@@ -177,6 +178,7 @@ pub struct Monitor {
     stop: Arc<AtomicBool>,
     handle: JoinHandle<Result<Seen>>,
     progress: SharedProgress,
+    publisher_seen: Arc<AtomicBool>,
 }
 
 /// What the monitor watches besides **vehicle**.
@@ -215,12 +217,17 @@ impl Monitor {
         let flag = stop.clone();
         let progress = SharedProgress::default();
         let books = progress.clone();
+        let publisher_seen = Arc::new(AtomicBool::new(false));
+        let seen = publisher_seen.clone();
         let handle = std::thread::Builder::new()
             .name("bwim-monitor".into())
-            .spawn(move || run::<S>(&config, watch, end_marker, &flag, &books, &tx, &ready_tx))
+            .spawn(move || {
+                let ends = Ends { end_marker, publisher_seen: &seen, tx: &tx };
+                run::<S>(&config, watch, ends, &flag, &books, &ready_tx)
+            })
             .context("starting the vehicle monitor thread")?;
         match ready_rx.recv_timeout(Duration::from_secs(30)) {
-            Ok(()) => Ok(Monitor { stop, handle, progress }),
+            Ok(()) => Ok(Monitor { stop, handle, progress, publisher_seen }),
             Err(_) => match handle.join() {
                 Ok(Err(e)) => Err(e.context("vehicle monitor")),
                 _ => Err(anyhow!("the vehicle monitor did not start")),
@@ -231,6 +238,15 @@ impl Monitor {
     /// The books of the run so far (with [`Watch::events`]).
     pub fn progress(&self) -> SharedProgress {
         self.progress.clone()
+    }
+
+    /// Tells the monitor that a vehicle publisher exists (`bwim run` saw an external weigher
+    /// connect), so that its leaving ends the stream even if the monitor's own checks (every
+    /// 250 ms of silence) never caught it alive: a weigher that lived shorter than that and
+    /// left without lingering (its records lost with its shared memory) would otherwise
+    /// leave the run waiting for the supervisor's 60 s idle limit.
+    pub fn publisher_seen(&self) {
+        self.publisher_seen.store(true, Ordering::SeqCst);
     }
 
     /// Stops the monitor (after it drained what is pending) and returns what it saw.
@@ -269,14 +285,20 @@ fn count_publishers<S: Service>(node: &bwim_bus::iceoryx2::node::Node<S>) -> Opt
     Some(f.dynamic_config().number_of_publishers())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// How the monitor tells the end of the stream: a marker record, or the publisher gone.
+struct Ends<'a> {
+    end_marker: EndMarker,
+    /// A vehicle publisher was seen (by the monitor, or by `bwim run`).
+    publisher_seen: &'a AtomicBool,
+    tx: &'a Sender<Wake>,
+}
+
 fn run<S: Service>(
     config: &BusConfig,
     watch: Watch,
-    end_marker: EndMarker,
+    ends: Ends<'_>,
     stop: &Arc<AtomicBool>,
     books: &SharedProgress,
-    tx: &Sender<Wake>,
     ready: &Sender<()>,
 ) -> Result<Seen>
 where
@@ -325,7 +347,7 @@ where
     let _ = ready.send(());
 
     let seen = RefCell::new(Seen::default());
-    let publisher_seen = RefCell::new(false);
+    let Ends { end_marker, publisher_seen, tx } = ends;
     let ended = RefCell::new(false);
     let end = |why: &str| {
         if !ended.replace(true) {
@@ -333,7 +355,7 @@ where
         }
     };
     let take = |r: &VehicleRecord| {
-        *publisher_seen.borrow_mut() = true;
+        publisher_seen.store(true, Ordering::SeqCst);
         if end_marker(r) {
             end("end of stream on vehicle");
             return;
@@ -371,8 +393,8 @@ where
         eprintln!("bwim run: status: {}", status_line(&seen.borrow(), watch, books));
     };
     let check_publishers = || match count_publishers(&node) {
-        Some(0) if *publisher_seen.borrow() => end("the vehicle publisher left"),
-        Some(n) if n > 0 => *publisher_seen.borrow_mut() = true,
+        Some(0) if publisher_seen.load(Ordering::SeqCst) => end("the vehicle publisher left"),
+        Some(n) if n > 0 => publisher_seen.store(true, Ordering::SeqCst),
         _ => {}
     };
     let mut inlet = on_sample(&sub, |sample| {
@@ -473,4 +495,32 @@ where
         }
     }
     Ok(seen.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bwim_bus::iceoryx2::prelude::ipc;
+
+    #[test]
+    fn a_publisher_seen_by_the_run_ends_the_stream_when_it_leaves() {
+        let config = BusConfig::with_prefix(format!("bwmon{}_", std::process::id()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let monitor = Monitor::start::<ipc::Service>(&config, Watch::default(), |_| false, tx)
+            .expect("monitor");
+        {
+            // A weigher that lives far shorter than the monitor's 250 ms check and sends
+            // nothing: only `bwim run` saw it (its wait for the external stage).
+            let node = config.node::<ipc::Service>("short-lived-weigher").expect("node");
+            let vehicle = services::vehicle(&node, &config).expect("vehicle service");
+            let _publisher = vehicle.publisher().expect("publisher");
+            monitor.publisher_seen();
+        }
+        match rx.recv_timeout(Duration::from_secs(20)) {
+            Ok(Wake::StreamEnded(why)) => assert!(why.contains("publisher left"), "{why}"),
+            other => panic!("expected the stream to end, got {other:?}"),
+        }
+        let seen = monitor.finish().expect("monitor result");
+        assert_eq!(seen.vehicles, 0);
+    }
 }
