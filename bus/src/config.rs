@@ -70,7 +70,9 @@ pub struct BusConfig {
     /// Initial maximum number of f32 values in one raw block (the publisher's shared memory
     /// grows by powers of two beyond it).
     pub raw_initial_values: usize,
-    /// Initial maximum number of f32 values in one event window (grows likewise).
+    /// Initial maximum number of f32 values in one event window (grows likewise; the filter
+    /// stage raises it to the longest window its site's detector can close, so that its
+    /// shared memory never grows in a run).
     pub event_initial_values: usize,
 }
 

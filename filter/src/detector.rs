@@ -184,6 +184,13 @@ fn directed(p: TriggerPolarity, s: f64) -> f64 {
 }
 
 impl EventDetector {
+    /// The longest window an event can have (samples per channel): `detection.max_event_s`,
+    /// at least the two margins plus two samples. An event's window holds at most this many
+    /// samples of every channel.
+    pub fn max_window_samples(&self) -> u64 {
+        self.max_len
+    }
+
     /// A detector for `site` (validated here), its settings from `site.detection`.
     pub fn new(site: &Site) -> Result<Self, FilterError> {
         site.validate().map_err(|e| FilterError::Site(e.to_string()))?;

@@ -166,6 +166,10 @@ fn long_event_is_truncated_and_the_baseline_reacquired() {
     let first = &events[0];
     assert!(first.flags.truncated && first.flags.clipped_end);
     assert_eq!(first.len, (5.0 * FS) as usize);
+    // What the filter stage sizes the event publisher's slots by: no window is longer.
+    let longest = EventDetector::new(&site).expect("detector").max_window_samples();
+    assert_eq!(longest, first.len as u64);
+    assert!(events.iter().all(|e| e.len as u64 <= longest));
     assert!(
         first.trigger_sample >= (20.0 * FS) as u64 && first.trigger_sample < (20.1 * FS) as u64
     );

@@ -106,6 +106,12 @@ pub struct FilterState {
 type EventPublisher<S> = BusPublisher<S, [f32], EventHeader>;
 
 impl FilterState {
+    /// Values (every channel) in the longest event window this state's detector can close.
+    pub fn max_window_values(&self) -> usize {
+        let samples = usize::try_from(self.detector.max_window_samples()).unwrap_or(usize::MAX);
+        samples.saturating_mul(self.site.channels.len())
+    }
+
     /// The state for `site`.
     pub fn new(site: &Site) -> Result<Self, StageError> {
         Ok(FilterState {
@@ -437,17 +443,23 @@ pub fn run_filter<S: Service>(
 where
     Listener<S>: SynchronousMultiplexing,
 {
+    let ended_at = resume.as_ref().and_then(|r| r.input_ended_at);
+    let mut state = match resume {
+        Some(r) => FilterState::resuming(site, r)?,
+        None => FilterState::new(site)?,
+    };
+    // The event publisher's slots sized for the longest window this site's detector can
+    // close, so its shared memory never has to grow (and be mapped again by every reader)
+    // in the middle of a run.
+    let mut bus = bus.clone();
+    bus.event_initial_values = bus.event_initial_values.max(state.max_window_values());
+    let bus = &bus;
     let node = bus.node::<S>("bwim-filter")?;
     let raw = services::raw(&node, bus)?;
     let ev: EventChannel<S> = services::event(&node, bus)?;
     let input = raw.subscriber()?;
     input.update_connections()?;
     let output = ev.publisher()?;
-    let ended_at = resume.as_ref().and_then(|r| r.input_ended_at);
-    let mut state = match resume {
-        Some(r) => FilterState::resuming(site, r)?,
-        None => FilterState::new(site)?,
-    };
     ready();
     // After the end of stream: keep the ports until the readers of event are gone.
     let linger = || linger_after_end(&node, || ev.subscriber_count(), || output.serve_history());
