@@ -502,9 +502,19 @@ mod tests {
     use super::*;
     use bwim_bus::iceoryx2::prelude::ipc;
 
+    /// Removes the prefix's shared-memory files when the test ends, passed or not.
+    struct RemoveFiles(String);
+
+    impl Drop for RemoveFiles {
+        fn drop(&mut self) {
+            bwim_bus::leftovers::remove(&self.0);
+        }
+    }
+
     #[test]
     fn a_publisher_seen_by_the_run_ends_the_stream_when_it_leaves() {
         let config = BusConfig::with_prefix(format!("bwmon{}_", std::process::id()));
+        let _files = RemoveFiles(config.prefix.clone());
         let (tx, rx) = std::sync::mpsc::channel();
         let monitor = Monitor::start::<ipc::Service>(&config, Watch::default(), |_| false, tx)
             .expect("monitor");
@@ -522,5 +532,7 @@ mod tests {
         }
         let seen = monitor.finish().expect("monitor result");
         assert_eq!(seen.vehicles, 0);
+        assert_eq!(super::super::cleanup::after_run(&config).map(|_| ()), Some(()), "no node left");
+        assert!(bwim_bus::leftovers::find(&config.prefix).is_empty(), "files left");
     }
 }
