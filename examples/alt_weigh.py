@@ -40,6 +40,9 @@ VEHICLE_WEIGHT_UNRELIABLE = 1
 VEHICLE_MULTIPLE_PRESENCE = 8
 VEHICLE_END_OF_STREAM = 16
 
+# Longest wait for the readers after the end of stream (s): bwim_bus::linger::DEFAULT_LINGER.
+LINGER_MAX_S = 3600.0
+
 WEIGH = 3  # trace stage index
 
 
@@ -313,7 +316,8 @@ def main():
         # `bwim run` monitor, a recorder) has taken them and left, as every bwim stage does
         # (bus/CONTRACT.md, "End of stream"); leaving at once can lose them.
         t0 = time.monotonic()
-        while ve.dynamic_config.number_of_subscribers > 0 and time.monotonic() - t0 < 3600:
+        while (ve.dynamic_config.number_of_subscribers > 0
+               and time.monotonic() - t0 < LINGER_MAX_S):
             try:
                 node.wait(iox2.Duration.from_millis(20))
             except iox2.NodeWaitFailure:  # SIGINT/SIGTERM

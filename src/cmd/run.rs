@@ -817,7 +817,7 @@ fn supervise_processes(
             )?;
             eprintln!("bwim run: external {stage} connected");
             if stage == "weigh" {
-                monitor.publisher_seen();
+                monitor.mark_publisher_seen();
             }
         }
     }

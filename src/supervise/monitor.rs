@@ -6,8 +6,8 @@
 //! stage loop, and ends when its stop flag is set (then drains what is left) or on a
 //! termination request. It notices the end of an external weigher's stream: once a publisher
 //! was seen on **vehicle** (by the monitor, or by `bwim run` waiting for the external stage:
-//! [`Monitor::publisher_seen`]) and none is left, or a record carries the end-of-stream flag,
-//! it sends [`Wake::StreamEnded`].
+//! [`Monitor::mark_publisher_seen`]) and none is left, or a record carries the end-of-stream
+//! flag, it sends [`Wake::StreamEnded`].
 //!
 //! With `watch_events` it also keeps the books of the run (see `bus/CONTRACT.md`, "Gaps"):
 //! every header on **event** (ids, windows) and every outcome on **vehicle** (a vehicle record,
@@ -245,7 +245,7 @@ impl Monitor {
     /// 250 ms of silence) never caught it alive: a weigher that lived shorter than that and
     /// left without lingering (its records lost with its shared memory) would otherwise
     /// leave the run waiting for the supervisor's 60 s idle limit.
-    pub fn publisher_seen(&self) {
+    pub fn mark_publisher_seen(&self) {
         self.publisher_seen.store(true, Ordering::SeqCst);
     }
 
@@ -524,7 +524,7 @@ mod tests {
             let node = config.node::<ipc::Service>("short-lived-weigher").expect("node");
             let vehicle = services::vehicle(&node, &config).expect("vehicle service");
             let _publisher = vehicle.publisher().expect("publisher");
-            monitor.publisher_seen();
+            monitor.mark_publisher_seen();
         }
         match rx.recv_timeout(Duration::from_secs(20)) {
             Ok(Wake::StreamEnded(why)) => assert!(why.contains("publisher left"), "{why}"),
@@ -532,7 +532,7 @@ mod tests {
         }
         let seen = monitor.finish().expect("monitor result");
         assert_eq!(seen.vehicles, 0);
-        assert_eq!(super::super::cleanup::after_run(&config).map(|_| ()), Some(()), "no node left");
+        assert!(super::super::cleanup::after_run(&config).is_some(), "no node left");
         assert!(bwim_bus::leftovers::find(&config.prefix).is_empty(), "files left");
     }
 }
