@@ -249,7 +249,9 @@ where
             b = b.set_backpressure_handler(backpressure_handler(timeout, tripped.clone()));
         }
         let publisher = b.create().map_err(|e| BusError::iox("create publisher", self.name, e))?;
-        BusPublisher::new(self.name, publisher, self.notifier()?, tripped)
+        let mut p = BusPublisher::new(self.name, publisher, self.notifier()?, tripped)?;
+        p.slot_bytes = self.initial_values.saturating_mul(size_of::<T>());
+        Ok(p)
     }
 }
 
@@ -265,6 +267,11 @@ where
     publisher: Publisher<S, P, H>,
     notifier: Notifier<S>,
     tripped: Tripped,
+    /// Bytes of payload every slot holds at least (slices; 0 for fixed-size payloads), and
+    /// whether a send gives the pages of its slot beyond its payload back to the system
+    /// ([`BusPublisher::releasing_unused_pages`]).
+    slot_bytes: usize,
+    release_tail: bool,
 }
 
 impl<S, P, H> BusPublisher<S, P, H>
@@ -279,7 +286,7 @@ where
         notifier: Notifier<S>,
         tripped: Tripped,
     ) -> Result<Self, BusError> {
-        let p = Self { name, publisher, notifier, tripped };
+        let p = Self { name, publisher, notifier, tripped, slot_bytes: 0, release_tail: false };
         p.update_connections()?;
         Ok(p)
     }
@@ -378,6 +385,17 @@ where
     }
 }
 
+/// The system's memory page size (bytes), read once.
+#[cfg(target_os = "linux")]
+fn page_size() -> usize {
+    static PAGE: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *PAGE.get_or_init(|| {
+        // SAFETY: sysconf only reads a system constant.
+        let p = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+        usize::try_from(p).ok().filter(|&p| p.is_power_of_two()).unwrap_or(4096)
+    })
+}
+
 /// A user header that announces the length of its `[f32]` payload.
 pub trait SliceHeader: Debug + ZeroCopySend + Default + Copy + 'static {
     /// Samples per channel.
@@ -409,6 +427,47 @@ where
     S: Service,
     H: SliceHeader,
 {
+    /// Makes every send give back to the system the whole pages of its slot that lie beyond
+    /// the values it sends (`madvise(MADV_REMOVE)` on Linux: the shared-memory file's pages
+    /// there are freed, in every process that maps them, and read as zeros if touched again).
+    ///
+    /// For payloads whose length varies widely, like the event windows: a slot of iceoryx2's
+    /// pool is sized for the longest payload, and without this its touched pages are those of
+    /// the longest payload it ever carried, so resident memory climbs with the rare long ones
+    /// and never comes back. With it, a slot holds the pages of its current payload only. The
+    /// cost is one system call per send.
+    #[must_use]
+    pub fn releasing_unused_pages(mut self) -> Self {
+        self.release_tail = true;
+        self
+    }
+
+    /// Frees the whole pages of the loaned slot whose payload starts at `payload` beyond its
+    /// first `used` bytes, up to the slot's guaranteed capacity (see
+    /// [`Self::releasing_unused_pages`]). Best effort: a refusal leaves them as they are.
+    fn release_tail(&self, payload: *mut u8, used: usize) {
+        #[cfg(target_os = "linux")]
+        if self.release_tail {
+            let page = page_size();
+            let base = payload as usize;
+            let start = (base + used).next_multiple_of(page);
+            let end = (base + self.slot_bytes) / page * page;
+            if end > start {
+                // SAFETY: [start, end) lies inside the payload capacity of a slot this
+                // publisher has just loaned: iceoryx2 loans a slot only once no reader holds
+                // it, its payload holds at least `slot_bytes` (the channel's initial values;
+                // slots only grow), and no reference to those bytes exists (the loaned
+                // payload covers the first `used` bytes, which `start` does not reach into).
+                // MADV_REMOVE on a shared mapping only frees the file's pages there.
+                let _ = unsafe {
+                    libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_REMOVE)
+                };
+            }
+        }
+        #[cfg(not(target_os = "linux"))]
+        let _ = (payload, used);
+    }
+
     /// Sends `header` with a copy of `values`, then notifies. `values.len()` must equal
     /// `header.values()`.
     pub fn send_slice(&self, header: &H, values: &[f32]) -> Result<usize, BusError> {
@@ -417,6 +476,7 @@ where
             .publisher
             .loan_slice_uninit(values.len())
             .map_err(|e| BusError::iox("loan slice", self.name, e))?;
+        self.release_tail(sample.payload_mut().as_mut_ptr().cast(), size_of_val(values));
         *sample.user_header_mut() = *header;
         let sample = sample.write_from_slice(values);
         let t = std::time::Instant::now();
@@ -442,6 +502,7 @@ where
             .publisher
             .loan_slice_uninit(len)
             .map_err(|e| BusError::iox("loan slice", self.name, e))?;
+        self.release_tail(sample.payload_mut().as_mut_ptr().cast(), len * size_of::<f32>());
         *sample.user_header_mut() = *header;
         let mut sample = sample.write_from_fn(value);
         finish(sample.user_header_mut());
@@ -464,6 +525,7 @@ where
             .publisher
             .loan_slice(len)
             .map_err(|e| BusError::iox("loan slice", self.name, e))?;
+        self.release_tail(sample.payload_mut().as_mut_ptr().cast(), len * size_of::<f32>());
         let mut header = H::default();
         fill(&mut header, sample.payload_mut())?;
         check_len(self.name, &header, len)?;

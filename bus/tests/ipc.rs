@@ -223,3 +223,82 @@ fn child_stage_exits_on_sigterm() {
     });
     leftovers::remove(&prefix);
 }
+
+/// Resident memory of this process's mappings of files whose name holds `prefix` (the
+/// `Rss:` of their entries in /proc/self/smaps), kB: the test's own shared memory, whatever
+/// the tests running beside it map.
+fn rss_of_prefix_kb(prefix: &str) -> u64 {
+    let smaps = std::fs::read_to_string("/proc/self/smaps").expect("smaps");
+    let mut ours = false;
+    let mut kb = 0;
+    for line in smaps.lines() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("Rss:") if ours => {
+                kb += words.next().and_then(|v| v.parse::<u64>().ok()).expect("kB")
+            }
+            Some(w) if w.contains('-') && !w.ends_with(':') => {
+                ours = words.nth(4).is_some_and(|path| path.contains(prefix));
+            }
+            _ => {}
+        }
+    }
+    kb
+}
+
+/// Sends `rounds` event windows of `values` values and reads each one whole; returns the
+/// resident shared memory after them (kB).
+fn send_windows(
+    publ: &bwim_bus::BusPublisher<I, [f32], bwim_bus::EventHeader>,
+    sub: &bwim_bus::BusSubscriber<I, [f32], bwim_bus::EventHeader>,
+    values: usize,
+    rounds: usize,
+    prefix: &str,
+) -> u64 {
+    for round in 0..rounds {
+        let h = bwim_bus::EventHeader {
+            event_id: round as u64,
+            channels: 1,
+            samples: u32::try_from(values).expect("values"),
+            ..Default::default()
+        };
+        publ.send_from_fn(&h, values, |i| i as f32, |_| ()).expect("send");
+        let s = sub.receive().expect("receive").expect("an event");
+        assert_eq!(s.payload().iter().map(|&x| f64::from(x)).sum::<f64>() > 0.0, values > 1);
+    }
+    rss_of_prefix_kb(prefix)
+}
+
+#[test]
+fn a_releasing_publisher_gives_back_the_pages_a_long_window_left_in_its_slots() {
+    // Slots of 1 Mi values (4 MiB). Long windows touch whole slots, in the publisher's and
+    // the reader's mapping; short ones that follow reuse the same slots. A plain publisher
+    // keeps the long windows' pages resident; a releasing one frees them.
+    const SLOT: usize = 1 << 20;
+    let mut freed = Vec::new();
+    for release in [false, true] {
+        let prefix = unique_prefix(if release { "rel" } else { "kep" });
+        let p = prefix.clone();
+        let (tx, rx) = std::sync::mpsc::channel();
+        watchdog(30, move || {
+            let mut cfg = BusConfig::with_prefix(p.clone());
+            cfg.event.history_size = 0;
+            cfg.event.subscriber_buffer = 2;
+            cfg.event_initial_values = SLOT;
+            let node = cfg.node::<I>("rel").expect("node");
+            let ev = services::event(&node, &cfg).expect("event");
+            let sub = ev.subscriber().expect("sub");
+            let publ = ev.publisher().expect("pub");
+            let publ = if release { publ.releasing_unused_pages() } else { publ };
+            let before = rss_of_prefix_kb(&p);
+            let long = send_windows(&publ, &sub, SLOT, 4, &p);
+            assert!(long >= before + 4 * 1024, "long windows resident: {before} → {long} kB");
+            let short = send_windows(&publ, &sub, 16, 64, &p);
+            tx.send(long.saturating_sub(short)).expect("result");
+        });
+        leftovers::remove(&prefix);
+        freed.push(rx.recv().expect("freed"));
+    }
+    assert!(freed[0] < 1024, "a plain publisher keeps the pages: {} kB freed", freed[0]);
+    assert!(freed[1] >= 4 * 1024, "a releasing one frees them: {} kB freed", freed[1]);
+}

@@ -459,7 +459,9 @@ where
     let ev: EventChannel<S> = services::event(&node, bus)?;
     let input = raw.subscriber()?;
     input.update_connections()?;
-    let output = ev.publisher()?;
+    // Windows range from a car's second to a crawling truck's minute: each send frees the
+    // pages of its slot beyond its window, so resident memory follows the windows in flight.
+    let output = ev.publisher()?.releasing_unused_pages();
     ready();
     // After the end of stream: keep the ports until the readers of event are gone.
     let linger = || linger_after_end(&node, || ev.subscriber_count(), || output.serve_history());
