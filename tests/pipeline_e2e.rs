@@ -260,11 +260,33 @@ fn an_external_weigher_that_leaves_at_once_ends_the_run() {
         let stdout = String::from_utf8_lossy(&run.stdout);
         let stderr = String::from_utf8_lossy(&run.stderr);
         // The run ends on the publisher's leaving (or its end marker, when it was read in
-        // time), not on the supervisor's idle limit, which fails the run as stalled.
-        assert!(run.status.success(), "bwim run failed:\n{stdout}\n{stderr}");
+        // time), not on the supervisor's idle limit, which fails the run as stalled: as a
+        // success when every identified vehicle's record was read before the weigher left,
+        // else as a failure that says records were lost.
         assert!(!stderr.contains("stalled"), "{stderr}");
         let n = weighed(&stdout).expect("the vehicle count line");
         assert!(n <= N as u64 + 1, "{stdout}");
+        assert!(
+            run.status.success() || stderr.contains("short of identify's vehicles"),
+            "bwim run failed:\n{stdout}\n{stderr}"
+        );
+    });
+}
+
+#[test]
+fn an_external_weigher_that_crashes_mid_stream_fails_the_run() {
+    watchdog("extcrash", WATCHDOG_S, |ctx| {
+        let (site, rec) = simulate(ctx, 6, SEED);
+        // It aborts after its first vehicle, short of identify's: the run must not end as if
+        // that vehicle were all there is.
+        let (run, alt) = run_with_alt_weigher(ctx, &site, &rec, "run", &["--abort-after", "1"]);
+        let alt_err = String::from_utf8_lossy(&alt.stderr);
+        assert!(!alt.status.success(), "the weigher was to abort: {alt_err}");
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success(), "bwim run succeeded:\n{stdout}\n{stderr}");
+        assert!(stderr.contains("short of identify's vehicles"), "{stderr}");
+        assert!(!stderr.contains("stalled"), "{stderr}");
     });
 }
 

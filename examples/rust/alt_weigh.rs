@@ -46,6 +46,10 @@ struct Args {
     /// `bwim run` still ends promptly.
     #[arg(long, hide = true)]
     no_linger: bool,
+    /// Abort (as a crash would: no end of stream, no lingering) once this many vehicle
+    /// records are sent: for the test that `bwim run` reports a weigher gone mid-stream.
+    #[arg(long, hide = true)]
+    abort_after: Option<u64>,
 }
 
 /// Per lane: the channel indices of its weighing signal and the area of its influence line.
@@ -206,6 +210,10 @@ fn run(args: &Args) -> Result<()> {
                 eprintln!("bwim-alt-weigh: sending a vehicle record: {e}");
             }
             j.vehicles += 1;
+            if args.abort_after.is_some_and(|n| j.vehicles >= n) {
+                eprintln!("bwim-alt-weigh: aborting after {} vehicles (--abort-after)", j.vehicles);
+                std::process::abort();
+            }
         }
         if j.ended() { Flow::Stop } else { Flow::Continue }
     };

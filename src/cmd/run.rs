@@ -11,8 +11,10 @@
 //! options]`, one line `READY <stage>` on stdout once its ports exist, exit 0 after the end of
 //! stream or on SIGTERM/SIGINT. The run: consumers (weigh, identify, filter) start first and
 //! must all be READY, then the source; the run ends when weigh exits (or, with `--external
-//! weigh`, when the vehicle stream ends: an end-of-stream record or the publisher leaving),
-//! on `--duration`, or on Ctrl-C/SIGTERM; whatever still runs gets SIGTERM, then SIGKILL after
+//! weigh`, when the vehicle stream ends: an end-of-stream record or the publisher leaving; a
+//! publisher that leaves without an end of stream, having sent fewer records than identify
+//! found vehicles, and is not back within 3 s, fails the run: it crashed, or its unread records
+//! went with it), on `--duration`, or on Ctrl-C/SIGTERM; whatever still runs gets SIGTERM, then SIGKILL after
 //! 5 s; then the iceoryx2 files of the run's prefix are removed.
 //!
 //! Raw log: with `--source sim` or `stream`, acquire writes the raw stream to the on-disk raw
@@ -653,6 +655,8 @@ pub fn execute(plan: &Plan) -> Result<Report> {
         raw: plan.watch_raw || books,
         events: books,
         status_every: plan.status_every,
+        // An external weigher cannot be restarted by us: its leaving early fails the run.
+        weighed_all: !books,
     };
     let monitor = Monitor::start::<ipc::Service>(config, watch, is_end_marker, sup.sender())?;
     let result = supervise_processes(plan, &mut sup, &monitor);

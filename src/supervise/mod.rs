@@ -50,6 +50,9 @@ pub enum Wake {
     Closed(usize),
     /// The stream ended as seen by someone other than a child (the vehicle monitor).
     StreamEnded(String),
+    /// The stream broke as seen by the vehicle monitor (an external weigher gone before the
+    /// end): the run fails with this reason.
+    StreamBroken(String),
     /// A stage thread (in-process mode) returned: its index and result.
     Thread(usize, std::result::Result<CpuTime, String>),
 }
@@ -174,6 +177,7 @@ pub struct Supervisor {
     threads_done: Vec<(usize, std::result::Result<CpuTime, String>)>,
     stop: Option<i32>,
     stream_ended: Option<String>,
+    stream_broken: Option<String>,
 }
 
 impl Supervisor {
@@ -205,6 +209,7 @@ impl Supervisor {
             // A signal that arrived before this supervisor existed still stops it.
             stop: signals::stop_received(),
             stream_ended: None,
+            stream_broken: None,
         })
     }
 
@@ -399,6 +404,9 @@ impl Supervisor {
             Wake::StreamEnded(why) => {
                 self.stream_ended.get_or_insert(why);
             }
+            Wake::StreamBroken(why) => {
+                self.stream_broken.get_or_insert(why);
+            }
             Wake::Thread(i, r) => self.threads_done.push((i, r)),
         }
         for c in &mut self.children {
@@ -531,6 +539,9 @@ impl Supervisor {
                 && let Some(why) = stall.stalled(&self.children, t)
             {
                 return Outcome::Failed(why);
+            }
+            if let Some(why) = &self.stream_broken {
+                return Outcome::Failed(why.clone());
             }
             match end {
                 End::Child(i) => {

@@ -7,7 +7,12 @@
 //! termination request. It notices the end of an external weigher's stream: once a publisher
 //! was seen on **vehicle** (by the monitor, or by `bwim run` waiting for the external stage:
 //! [`Monitor::mark_publisher_seen`]) and none is left, or a record carries the end-of-stream
-//! flag, it sends [`Wake::StreamEnded`].
+//! flag, it sends [`Wake::StreamEnded`]. With [`Watch::weighed_all`] it also counts the
+//! vehicles identify sent on **axles**: a publisher that leaves without an end of stream the
+//! monitor read, having sent fewer records than identify found vehicles (and that does not come
+//! back within [`GONE_GRACE`]), crashed or quit, or took unread records with it; the monitor
+//! then sends [`Wake::StreamBroken`] instead: the run cannot restart an external weigher, and
+//! must not report the vehicles it got as all there were.
 //!
 //! With `watch_events` it also keeps the books of the run (see `bus/CONTRACT.md`, "Gaps"):
 //! every header on **event** (ids, windows) and every outcome on **vehicle** (a vehicle record,
@@ -193,7 +198,15 @@ pub struct Watch {
     /// Print a status line on stderr this often (`None`: never): vehicles, gaps by reason,
     /// signal seen, events in the pipeline, and a raw stream gone silent.
     pub status_every: Option<Duration>,
+    /// Count the vehicles identify sends on **axles**: a vehicle publisher (an external
+    /// weigher) that leaves without an end of stream, having sent fewer records (vehicles,
+    /// gaps, `EVENT_DONE` markers) than that, broke the stream rather than ended it.
+    pub weighed_all: bool,
 }
+
+/// How long a vehicle publisher that left short of identify's vehicles may stay gone before
+/// the stream is called broken (a weigher restarted by its own supervisor comes back).
+pub const GONE_GRACE: Duration = Duration::from_secs(3);
 
 /// Whether a vehicle record is an end-of-stream marker rather than a vehicle.
 pub type EndMarker = fn(&VehicleRecord) -> bool;
@@ -325,7 +338,7 @@ where
     } else {
         None
     };
-    let axles_channel = if watch.events {
+    let axles_channel = if watch.events || watch.weighed_all {
         Some(services::axles(&node, config).context("opening axles")?)
     } else {
         None
@@ -354,6 +367,14 @@ where
             let _ = tx.send(Wake::StreamEnded(why.to_string()));
         }
     };
+    let broken = |why: String| {
+        if !ended.replace(true) {
+            let _ = tx.send(Wake::StreamBroken(why));
+        }
+    };
+    // Vehicles identify sent on axles; since when no vehicle publisher is left.
+    let identified = std::cell::Cell::new(0_u64);
+    let gone_since = std::cell::Cell::new(None::<std::time::Instant>);
     let take = |r: &VehicleRecord| {
         publisher_seen.store(true, Ordering::SeqCst);
         if end_marker(r) {
@@ -393,8 +414,30 @@ where
         eprintln!("bwim run: status: {}", status_line(&seen.borrow(), watch, books));
     };
     let check_publishers = || match count_publishers(&node) {
-        Some(0) if publisher_seen.load(Ordering::SeqCst) => end("the vehicle publisher left"),
-        Some(n) if n > 0 => publisher_seen.store(true, Ordering::SeqCst),
+        Some(0) if publisher_seen.load(Ordering::SeqCst) => {
+            let records = {
+                let s = seen.borrow();
+                s.vehicles + s.gap_records + s.events_done
+            };
+            if !watch.weighed_all || records >= identified.get() {
+                end("the vehicle publisher left");
+                return;
+            }
+            let since = gone_since.get().unwrap_or_else(std::time::Instant::now);
+            gone_since.set(Some(since));
+            if since.elapsed() >= GONE_GRACE {
+                broken(format!(
+                    "the vehicle publisher left without an end of stream, short of identify's \
+                     vehicles: {records} record(s) came for {} identified (it crashed or quit, \
+                     or left before its records were read); the others were not weighed",
+                    identified.get()
+                ));
+            }
+        }
+        Some(n) if n > 0 => {
+            publisher_seen.store(true, Ordering::SeqCst);
+            gone_since.set(None);
+        }
         _ => {}
     };
     let mut inlet = on_sample(&sub, |sample| {
@@ -418,8 +461,15 @@ where
     };
     let take_axles = |a: &AxlesRecord| {
         if a.flags & axle_flags::END_OF_STREAM != 0 {
-            with_progress(books, |p| p.axles_ended = true);
-        } else if a.flags & axle_flags::LAST_OF_EVENT != 0 {
+            if watch.events {
+                with_progress(books, |p| p.axles_ended = true);
+            }
+            return;
+        }
+        if a.flags & axle_flags::NO_VEHICLE == 0 {
+            identified.set(identified.get() + 1);
+        }
+        if watch.events && a.flags & axle_flags::LAST_OF_EVENT != 0 {
             with_progress(books, |p| {
                 p.last_identified =
                     Some(p.last_identified.map_or(a.event_id, |l| l.max(a.event_id)));
@@ -534,5 +584,44 @@ mod tests {
         assert_eq!(seen.vehicles, 0);
         assert!(super::super::cleanup::after_run(&config).is_some(), "no node left");
         assert!(bwim_bus::leftovers::find(&config.prefix).is_empty(), "files left");
+    }
+
+    #[test]
+    fn a_weigher_that_leaves_short_of_the_identified_vehicles_breaks_the_stream() {
+        let config = BusConfig::with_prefix(format!("bwmob{}_", std::process::id()));
+        let _files = RemoveFiles(config.prefix.clone());
+        let (tx, rx) = std::sync::mpsc::channel();
+        let watch = Watch { weighed_all: true, ..Watch::default() };
+        let monitor =
+            Monitor::start::<ipc::Service>(&config, watch, |_| false, tx).expect("monitor");
+        let node = config.node::<ipc::Service>("identify").expect("node");
+        let axles = services::axles(&node, &config).expect("axles service");
+        let identify = axles.publisher().expect("axles publisher");
+        let started = std::time::Instant::now();
+        {
+            // Identify found two vehicles; the weigher sends one record and leaves.
+            let node = config.node::<ipc::Service>("weigher").expect("node");
+            let vehicle = services::vehicle(&node, &config).expect("vehicle service");
+            let weigher = vehicle.publisher().expect("vehicle publisher");
+            monitor.mark_publisher_seen();
+            for i in 0..2 {
+                let flags = if i == 1 { axle_flags::LAST_OF_EVENT } else { 0 };
+                let a = AxlesRecord { event_id: 0, vehicle_index: i, flags, ..Default::default() };
+                identify.send(&a).expect("axles");
+            }
+            weigher.send(&VehicleRecord { event_id: 0, ..Default::default() }).expect("vehicle");
+            std::thread::sleep(Duration::from_millis(300));
+        }
+        match rx.recv_timeout(Duration::from_secs(20)) {
+            Ok(Wake::StreamBroken(why)) => {
+                assert!(why.contains("1 record(s) came for 2 identified"), "{why}")
+            }
+            other => panic!("expected a broken stream, got {other:?}"),
+        }
+        assert!(started.elapsed() >= GONE_GRACE, "given the grace to come back");
+        drop((identify, axles, node));
+        let seen = monitor.finish().expect("monitor result");
+        assert_eq!(seen.vehicles, 1);
+        assert!(super::super::cleanup::after_run(&config).is_some(), "no node left");
     }
 }

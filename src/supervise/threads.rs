@@ -48,6 +48,7 @@ pub fn execute(plan: &Plan) -> Result<Report> {
         raw: plan.watch_raw,
         events: false,
         status_every: plan.status_every,
+        weighed_all: false,
     };
     let monitor = Monitor::start::<L>(&plan.bus, watch, is_end_marker, sup.sender())?;
     let stop_all = Arc::new(AtomicBool::new(false));
