@@ -3,10 +3,17 @@
 //! c[k] = Σ_t a[t] · b[t + k]: if b is a delayed by d samples (b[t] = a[t − d]), c peaks at
 //! k = d. Computed as IFFT(conj(A)·B) on zero-padded real FFTs (realfft), searched over
 //! `min_lag..=max_lag`, and refined by the vertex of the parabola through the peak and its two
-//! neighbours.
+//! neighbours. The FFT plans (twiddle tables) are made once per length and thread and kept.
+
+use std::cell::RefCell;
 
 use realfft::RealFftPlanner;
 use realfft::num_complex::Complex;
+
+thread_local! {
+    /// realfft's planner keeps every plan it made: a length's twiddles are computed once.
+    static PLANNER: RefCell<RealFftPlanner<f64>> = RefCell::new(RealFftPlanner::new());
+}
 
 /// Lag (samples, fractional) and the correlation value at it.
 pub fn xcorr_lag(a: &[f64], b: &[f64], min_lag: usize, max_lag: usize) -> Option<(f64, f64)> {
@@ -15,9 +22,7 @@ pub fn xcorr_lag(a: &[f64], b: &[f64], min_lag: usize, max_lag: usize) -> Option
         return None;
     }
     let m = (2 * n).next_power_of_two();
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(m);
-    let inv = planner.plan_fft_inverse(m);
+    let (fwd, inv) = PLANNER.with_borrow_mut(|p| (p.plan_fft_forward(m), p.plan_fft_inverse(m)));
     let mut pa = vec![0.0; m];
     pa[..n].copy_from_slice(&a[..n]);
     let mut pb = vec![0.0; m];

@@ -9,7 +9,7 @@
 //! it when no process of the prefix is alive ([`alive_nodes`] = 0).
 
 use bwim_bus::BusConfig;
-use bwim_bus::iceoryx2::node::{NodeState, NodeView};
+use bwim_bus::iceoryx2::node::{NodeCleanupFailure, NodeState, NodeView};
 use bwim_bus::iceoryx2::prelude::{CallbackProgression, Node, ipc};
 
 /// Number of live iceoryx2 nodes of the prefix (0 if they cannot be listed).
@@ -25,7 +25,9 @@ pub fn alive_nodes(config: &BusConfig) -> usize {
     n
 }
 
-/// Removes the resources of every dead node of the prefix; returns (removed, failed).
+/// Removes the resources of every dead node of the prefix; returns (removed, failed). A node
+/// that another process is cleaning up, or has cleaned up, at the same moment (every stage
+/// cleans dead nodes of its prefix too) counts as neither: its resources are being removed.
 pub fn dead_nodes(config: &BusConfig) -> (usize, usize) {
     let Ok(iox) = config.iceoryx_config() else { return (0, 0) };
     let mut dead = Vec::new();
@@ -40,6 +42,10 @@ pub fn dead_nodes(config: &BusConfig) -> (usize, usize) {
         let name = view.details().as_ref().map(|d| format!("{:?}", d.name())).unwrap_or_default();
         match view.try_remove_stale_resources() {
             Ok(()) => ok += 1,
+            Err(
+                NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode
+                | NodeCleanupFailure::ResourcesAlreadyCleanedUp,
+            ) => {}
             Err(e) => {
                 failed += 1;
                 eprintln!("bwim: could not remove the resources of dead node {name}: {e:?}");
