@@ -51,6 +51,7 @@ pub struct Common {
 impl Common {
     /// Sets up logging for `program` and reads the site.
     pub fn init(&self, program: &str) -> Result<(Site, BusConfig)> {
+        crate::heap::one_arena();
         log::set_program(program);
         log::set_level(self.log_level);
         // iceoryx2's own log: errors only unless asked for (its default warns about the

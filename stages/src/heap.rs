@@ -7,6 +7,13 @@
 //! (the 24 h soak: weigh 44 → 139 MB). [`HeapTrim::after_input`], called after each input,
 //! runs glibc's `malloc_trim(0)` at most once per interval, returning free pages to the
 //! system (a walk of the heap's free lists). Elsewhere than glibc it does nothing.
+//!
+//! [`one_arena`], called once as a stage process starts, makes glibc serve every thread from
+//! one arena: identify fits two events at once on scoped threads (`identify.stage_threads`),
+//! and each new thread may get an arena of its own, whose freed memory the next batch's thread
+//! does not reuse. The 24 h soak without kills (session 14): identify's resident memory
+//! +12.9 % with two threads against +0.02 % with one; with one arena for both (then by
+//! `MALLOC_ARENA_MAX=1`), +0.78 %, and the soak no slower (11.2 min against 11.7).
 
 use std::cell::Cell;
 use std::time::{Duration, Instant};
@@ -55,3 +62,21 @@ pub fn trim() {
 /// Elsewhere than glibc: nothing to do.
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
 pub fn trim() {}
+
+/// Makes every thread of the process allocate from glibc's main arena (`M_ARENA_MAX` 1).
+/// Call before the process starts threads. A `MALLOC_ARENA_MAX` in the environment wins.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+pub fn one_arena() {
+    if std::env::var_os("MALLOC_ARENA_MAX").is_some() {
+        return;
+    }
+    // SAFETY: mallopt only sets an allocator parameter; M_ARENA_MAX bounds the arenas made
+    // from now on (the main one exists), and it takes the allocator's own lock.
+    unsafe {
+        libc::mallopt(libc::M_ARENA_MAX, 1);
+    }
+}
+
+/// Elsewhere than glibc: nothing to do.
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+pub fn one_arena() {}
