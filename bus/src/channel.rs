@@ -249,9 +249,7 @@ where
             b = b.set_backpressure_handler(backpressure_handler(timeout, tripped.clone()));
         }
         let publisher = b.create().map_err(|e| BusError::iox("create publisher", self.name, e))?;
-        let mut p = BusPublisher::new(self.name, publisher, self.notifier()?, tripped)?;
-        p.slot_bytes = self.initial_values.saturating_mul(size_of::<T>());
-        Ok(p)
+        BusPublisher::new(self.name, publisher, self.notifier()?, tripped)
     }
 }
 
@@ -267,10 +265,8 @@ where
     publisher: Publisher<S, P, H>,
     notifier: Notifier<S>,
     tripped: Tripped,
-    /// Bytes of payload every slot holds at least (slices; 0 for fixed-size payloads), and
-    /// whether a send gives the pages of its slot beyond its payload back to the system
+    /// Whether a send gives the pages of its slot beyond its payload back to the system
     /// ([`BusPublisher::releasing_unused_pages`]).
-    slot_bytes: usize,
     release_tail: bool,
 }
 
@@ -286,7 +282,7 @@ where
         notifier: Notifier<S>,
         tripped: Tripped,
     ) -> Result<Self, BusError> {
-        let p = Self { name, publisher, notifier, tripped, slot_bytes: 0, release_tail: false };
+        let p = Self { name, publisher, notifier, tripped, release_tail: false };
         p.update_connections()?;
         Ok(p)
     }
@@ -443,20 +439,22 @@ where
     }
 
     /// Frees the whole pages of the loaned slot whose payload starts at `payload` beyond its
-    /// first `used` bytes, up to the slot's guaranteed capacity (see
-    /// [`Self::releasing_unused_pages`]). Best effort: a refusal leaves them as they are.
+    /// first `used` bytes, up to the slot's guaranteed capacity (the publisher's initial
+    /// maximum slice length; see [`Self::releasing_unused_pages`]). Best effort: a refusal
+    /// leaves them as they are.
     fn release_tail(&self, payload: *mut u8, used: usize) {
         #[cfg(target_os = "linux")]
         if self.release_tail {
             let page = page_size();
             let base = payload as usize;
             let start = (base + used).next_multiple_of(page);
-            let end = (base + self.slot_bytes) / page * page;
+            let slot_bytes = self.publisher.initial_max_slice_len() * size_of::<f32>();
+            let end = (base + slot_bytes) / page * page;
             if end > start {
                 // SAFETY: [start, end) lies inside the payload capacity of a slot this
                 // publisher has just loaned: iceoryx2 loans a slot only once no reader holds
-                // it, its payload holds at least `slot_bytes` (the channel's initial values;
-                // slots only grow), and no reference to those bytes exists (the loaned
+                // it, its payload holds at least `slot_bytes` (the initial maximum slice
+                // length; slots only grow), and no reference to those bytes exists (the loaned
                 // payload covers the first `used` bytes, which `start` does not reach into).
                 // MADV_REMOVE on a shared mapping only frees the file's pages there.
                 let _ = unsafe {

@@ -443,7 +443,7 @@ impl Supervisor {
         if let Some((i, Err(e))) = self.threads_done.iter().find(|t| t.1.is_err()) {
             return Some(format!("stage thread {i} failed: {e}"));
         }
-        if let Some(f) = &self.restart_failure {
+        if let Some(f) = self.restart_failure.as_ref().or(self.stream_broken.as_ref()) {
             return Some(f.clone());
         }
         self.children.iter().enumerate().find_map(|(i, c)| {
@@ -539,9 +539,6 @@ impl Supervisor {
                 && let Some(why) = stall.stalled(&self.children, t)
             {
                 return Outcome::Failed(why);
-            }
-            if let Some(why) = &self.stream_broken {
-                return Outcome::Failed(why.clone());
             }
             match end {
                 End::Child(i) => {

@@ -362,16 +362,13 @@ where
     let seen = RefCell::new(Seen::default());
     let Ends { end_marker, publisher_seen, tx } = ends;
     let ended = RefCell::new(false);
-    let end = |why: &str| {
+    // The stream's end (or break) is told once.
+    let finish = |wake: Wake| {
         if !ended.replace(true) {
-            let _ = tx.send(Wake::StreamEnded(why.to_string()));
+            let _ = tx.send(wake);
         }
     };
-    let broken = |why: String| {
-        if !ended.replace(true) {
-            let _ = tx.send(Wake::StreamBroken(why));
-        }
-    };
+    let end = |why: &str| finish(Wake::StreamEnded(why.to_string()));
     // Vehicles identify sent on axles; since when no vehicle publisher is left.
     let identified = std::cell::Cell::new(0_u64);
     let gone_since = std::cell::Cell::new(None::<std::time::Instant>);
@@ -426,12 +423,12 @@ where
             let since = gone_since.get().unwrap_or_else(std::time::Instant::now);
             gone_since.set(Some(since));
             if since.elapsed() >= GONE_GRACE {
-                broken(format!(
+                finish(Wake::StreamBroken(format!(
                     "the vehicle publisher left without an end of stream, short of identify's \
                      vehicles: {records} record(s) came for {} identified (it crashed or quit, \
                      or left before its records were read); the others were not weighed",
                     identified.get()
-                ));
+                )));
             }
         }
         Some(n) if n > 0 => {
