@@ -1,6 +1,7 @@
-//! Times one weighing: a 5-axle truck, a 10-channel site, 512 Hz, a 4 s window.
+//! Times one weighing: a 5-axle truck, a 10-channel site, 512 Hz, a 4 s window; and a 40 s
+//! window of twelve trucks in two lanes (60 unknowns: the dense traffic of `bwim soak`).
 //! `cargo run --release -p bwim-weigh --example bench_weigh`. Prints µs per vehicle; asserts
-//! nothing about time.
+//! nothing about time. Peak memory: `/usr/bin/time -v target/release/examples/bench_weigh`.
 
 use std::time::Instant;
 
@@ -57,7 +58,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let weights = [55.0, 85.0, 80.0, 72.0, 68.0];
     let n = 2048;
     let nc = site.channels.len();
-    let build = |vehicles: &[VehicleAxles]| -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+    let build = |vehicles: &[VehicleAxles],
+                 n: usize|
+     -> Result<Vec<f64>, Box<dyn std::error::Error>> {
         let mut data = vec![0.0; nc * n];
         for (c, ch) in site.channels.iter().enumerate() {
             for v in vehicles {
@@ -80,18 +83,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let one = [truck(1, 0.5)];
     let two = [truck(1, 0.5), truck(2, 0.9)];
-    let d1 = build(&one)?;
-    let d2 = build(&two)?;
+    let d1 = build(&one, n)?;
+    let d2 = build(&two, n)?;
+    let many: Vec<VehicleAxles> = (0..12).map(|k| truck(1 + k % 2, 0.5 + 3.0 * k as f64)).collect();
+    let d_many = build(&many, 40 * 512)?;
     let mut forced = site.clone();
     forced.weigh.signal_mode = SignalMode::Channels;
-    let cases: [(&str, Weigher, &[f64], &[VehicleAxles]); 3] = [
+    let cases: [(&str, Weigher, &[f64], &[VehicleAxles]); 4] = [
         ("1 truck, weighing sum", Weigher::new(&site, &lines)?, &d1, &one),
         ("1 truck, 4 channels stacked", Weigher::new(&forced, &lines)?, &d1, &one),
         ("2 trucks (2 lanes), 4 channels stacked", Weigher::new(&site, &lines)?, &d2, &two),
+        (
+            "12 trucks (2 lanes) in 40 s, 4 channels stacked",
+            Weigher::new(&site, &lines)?,
+            &d_many,
+            &many,
+        ),
     ];
     for (name, w, data, vehicles) in cases {
         let win = Window::new(data, nc, 512.0)?;
-        let reps = 300;
+        let reps = if vehicles.len() > 2 { 10 } else { 300 };
         let mut gvw = 0.0;
         let start = Instant::now();
         for _ in 0..reps {

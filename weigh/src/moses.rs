@@ -15,8 +15,10 @@
 //! dimensionless, and w_prior the caller's prior weights (e.g. a class average) or 0, which
 //! gives the plain ridge penalty λ·s·‖w‖² (O'Brien et al. 2009 regularise the same way). For
 //! speed the tall system is first reduced by a Householder QR, A = Q R: ‖A w − ε‖² = ‖R w −
-//! Qᵀε‖² + const, and the non-negative problem [R; √(λs)·I] w ≈ [Qᵀε; √(λs)·w_prior] goes to
-//! [`nnls`] (Lawson–Hanson).
+//! c‖² + t with c = (Qᵀε)₁..ₚ and t the rest of ‖Qᵀε‖², and the non-negative problem
+//! [R; √(λs)·I] w ≈ [c; √(λs)·w_prior] goes to [`nnls`] (Lawson–Hanson). The QR is built
+//! block by block of rows (R, c from [R; A_block] and [c; ε_block], t summed), so only one
+//! block of A is ever held: a 60 s event of fifteen vehicles is 59 unknowns × 122,880 rows.
 //!
 //! Signals ([`SignalMode`]): one lane → that lane's weighing sum (insensitive to lateral
 //! position). Vehicles in several lanes at once → every weighing channel separately, stacked,
@@ -120,6 +122,11 @@ pub struct Weigher {
 
 /// The signals of a solve and each one's response to each involved lane.
 type ChosenSignals = (SignalsUsed, Vec<SignalDef>, Vec<Vec<Response>>);
+
+/// Rows of A built at a time (per fitted signal): the solve's memory is this many rows of A,
+/// not the window's (4 channels × 60 s × 512 Hz × 59 unknowns of the soak's longest event
+/// would be 58 MB, three copies of it in the whole-matrix QR).
+const CHUNK_ROWS: usize = 4096;
 
 /// One unknown: (vehicle, [(axle, share of the unknown carried by that axle)]).
 type Unknown = (usize, Vec<(usize, f64)>);
@@ -240,18 +247,12 @@ impl Weigher {
             self.site.lane(vehicles[j].lane).map(|l| l.direction).unwrap_or(Direction::Positive)
         };
 
-        // Axle positions, once per (vehicle, axle).
-        let positions: Vec<Vec<Vec<f64>>> = vehicles
-            .iter()
-            .enumerate()
-            .map(|(j, v)| {
-                (0..v.axles())
-                    .map(|i| {
-                        (0..n).map(|k| v.axle_x_m(i, k as f64 / fs, direction(j), length)).collect()
-                    })
-                    .collect()
-            })
-            .collect();
+        // Axle positions, evaluated where needed (a long event of many vehicles holds
+        // signals × samples × axles of them: not kept).
+        let dirs: Vec<Direction> = (0..vehicles.len()).map(direction).collect();
+        let lane_idx: Vec<usize> = (0..vehicles.len()).map(lane_of).collect();
+        let x_of =
+            |j: usize, i: usize, k: usize| vehicles[j].axle_x_m(i, k as f64 / fs, dirs[j], length);
 
         // Unknowns.
         let mut unknowns: Vec<Unknown> = Vec::new();
@@ -267,41 +268,79 @@ impl Weigher {
             }
         }
 
-        // The stacked system.
+        // The measured signals (the right-hand side, signal-major).
+        let b: Vec<Vec<f64>> = signals.iter().map(|sig| sig.compute(window)).collect();
         let rows = signals.len() * n;
-        let mut a = DMatrix::<f64>::zeros(rows, unknowns.len());
-        let mut b = DVector::<f64>::zeros(rows);
-        for (s, sig) in signals.iter().enumerate() {
-            let y = sig.compute(window);
-            b.rows_mut(s * n, n).copy_from_slice(&y);
-            for (u, (j, axles)) in unknowns.iter().enumerate() {
-                let resp = &responses[s][lane_of(*j)];
-                let mut col = a.column_mut(u);
-                for &(i, share) in axles {
-                    for (k, &x) in positions[*j][i].iter().enumerate() {
-                        col[s * n + k] += share * self.ils.eval(resp, x);
-                    }
-                }
-            }
-        }
+        // Entry (signal s, sample k) of the column of unknown u.
+        let entry = |s: usize, u: usize, k: usize| {
+            let (j, axles) = &unknowns[u];
+            let resp = &responses[s][lane_idx[*j]];
+            axles.iter().map(|&(i, share)| share * self.ils.eval(resp, x_of(*j, i, k))).sum::<f64>()
+        };
 
         // Columns that never see a load are left out (weight 0, flagged).
-        let included: Vec<usize> =
-            (0..unknowns.len()).filter(|&u| a.column(u).iter().any(|v| *v != 0.0)).collect();
+        let included: Vec<usize> = (0..unknowns.len())
+            .filter(|&u| (0..signals.len()).any(|s| (0..n).any(|k| entry(s, u, k) != 0.0)))
+            .collect();
         let mut w_all = vec![0.0; unknowns.len()];
         let mut converged = true;
         let mut condition_number = f64::INFINITY;
-        if !included.is_empty() {
-            let ai = a.select_columns(&included);
-            let p = included.len();
-            let (r, c) = if rows > p {
-                let qr = ai.clone().qr();
-                let mut qtb = b.clone();
-                qr.q_tr_mul(&mut qtb);
-                (qr.r(), qtb.rows(0, p).into_owned())
-            } else {
-                (ai.clone(), b.clone())
-            };
+        let p = included.len();
+        // ‖A w − b‖² = ‖R w − c‖² + tail, with A = Q R; without columns, ‖b‖².
+        let (mut r, mut c, mut tail) =
+            (DMatrix::<f64>::zeros(p, p), DVector::<f64>::zeros(p), 0.0f64);
+        if p == 0 {
+            tail = b.iter().flatten().map(|v| v * v).sum();
+        } else {
+            // The tall system reduced block by block: [R; A_block] = Q' R', so only one block
+            // of rows of A is ever held (`CHUNK_ROWS`), whatever the event's length.
+            let mut col_sq = 0.0;
+            let axles: Vec<(usize, usize)> = vehicles
+                .iter()
+                .enumerate()
+                .flat_map(|(j, v)| (0..v.axles()).map(move |i| (j, i)))
+                .collect();
+            let first_axle: Vec<usize> = vehicles
+                .iter()
+                .scan(0, |acc, v| {
+                    let f = *acc;
+                    *acc += v.axles();
+                    Some(f)
+                })
+                .collect();
+            let mut x = vec![0.0; axles.len() * CHUNK_ROWS];
+            for k0 in (0..n).step_by(CHUNK_ROWS) {
+                let m = CHUNK_ROWS.min(n - k0);
+                // The chunk's axle positions, once for every signal.
+                for (a, &(j, i)) in axles.iter().enumerate() {
+                    for row in 0..m {
+                        x[a * CHUNK_ROWS + row] = x_of(j, i, k0 + row);
+                    }
+                }
+                for (s, y) in b.iter().enumerate() {
+                    let mut stacked = DMatrix::<f64>::zeros(p + m, p);
+                    stacked.rows_mut(0, p).copy_from(&r);
+                    for (col, &u) in included.iter().enumerate() {
+                        let (j, parts) = &unknowns[u];
+                        let resp = &responses[s][lane_idx[*j]];
+                        for &(i, share) in parts {
+                            let xs = &x[(first_axle[*j] + i) * CHUNK_ROWS..][..m];
+                            for (row, &xv) in xs.iter().enumerate() {
+                                stacked[(p + row, col)] += share * self.ils.eval(resp, xv);
+                            }
+                        }
+                    }
+                    col_sq += stacked.rows(p, m).norm_squared();
+                    let mut rhs = DVector::<f64>::zeros(p + m);
+                    rhs.rows_mut(0, p).copy_from(&c);
+                    rhs.rows_mut(p, m).copy_from_slice(&y[k0..k0 + m]);
+                    let qr = stacked.qr();
+                    qr.q_tr_mul(&mut rhs);
+                    r = qr.r();
+                    c = rhs.rows(0, p).into_owned();
+                    tail += rhs.rows(p, m).norm_squared();
+                }
+            }
             let sv = r.singular_values();
             let (smax, smin) =
                 sv.iter().fold((0.0f64, f64::INFINITY), |(a, b), &s| (a.max(s), b.min(s)));
@@ -314,20 +353,20 @@ impl Weigher {
                     priors.map_or(0.0, |pr| axles.iter().map(|&(i, _)| pr[*j][i]).sum::<f64>())
                 }),
             );
-            let lambda = self.settings.tikhonov * ai.norm_squared() / p as f64;
+            let lambda = self.settings.tikhonov * col_sq / p as f64;
             let (m_sys, rhs) = if lambda > 0.0 {
                 let sq = lambda.sqrt();
-                let mut m = DMatrix::<f64>::zeros(r.nrows() + p, p);
-                m.rows_mut(0, r.nrows()).copy_from(&r);
+                let mut m = DMatrix::<f64>::zeros(2 * p, p);
+                m.rows_mut(0, p).copy_from(&r);
                 for i in 0..p {
-                    m[(r.nrows() + i, i)] = sq;
+                    m[(p + i, i)] = sq;
                 }
-                let mut v = DVector::<f64>::zeros(r.nrows() + p);
-                v.rows_mut(0, r.nrows()).copy_from(&c);
-                v.rows_mut(r.nrows(), p).copy_from(&(prior * sq));
+                let mut v = DVector::<f64>::zeros(2 * p);
+                v.rows_mut(0, p).copy_from(&c);
+                v.rows_mut(p, p).copy_from(&(prior * sq));
                 (m, v)
             } else {
-                (r, c)
+                (r.clone(), c.clone())
             };
             let sol = nnls(&m_sys, &rhs, None)?;
             converged = sol.converged;
@@ -335,14 +374,18 @@ impl Weigher {
                 w_all[u] = sol.x[k];
             }
         }
-        let wv = DVector::from_column_slice(&w_all);
-        let resid = &b - &a * &wv;
-        let rss = resid.norm_squared();
+        let w_in = DVector::from_iterator(p, included.iter().map(|&u| w_all[u]));
+        let rss = if p == 0 { tail } else { (&r * &w_in - &c).norm_squared() + tail };
         let rms = (rss / rows as f64).sqrt();
 
         // Noise from the quiet samples (no axle on the bridge).
         let quiet: Vec<usize> = (0..n)
-            .filter(|&k| positions.iter().flatten().all(|xs| !(0.0..=length).contains(&xs[k])))
+            .filter(|&k| {
+                vehicles
+                    .iter()
+                    .enumerate()
+                    .all(|(j, v)| (0..v.axles()).all(|i| !(0.0..=length).contains(&x_of(j, i, k))))
+            })
             .collect();
         let sigma2 = match self.settings.noise_std_microstrain {
             Some(s) => Some(s * s),
@@ -350,8 +393,8 @@ impl Weigher {
                 && quiet.len() >= 2 =>
             {
                 let (mut ss, mut dof) = (0.0, 0usize);
-                for s in 0..signals.len() {
-                    let vals: Vec<f64> = quiet.iter().map(|&k| b[s * n + k]).collect();
+                for y in &b {
+                    let vals: Vec<f64> = quiet.iter().map(|&k| y[k]).collect();
                     let mean = vals.iter().sum::<f64>() / vals.len() as f64;
                     ss += vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
                     dof += vals.len() - 1;
@@ -360,7 +403,6 @@ impl Weigher {
             }
             None => None,
         };
-        let p = included.len();
         let reduced_chi2 = match sigma2 {
             Some(s2) if s2 > 0.0 && rows > p => Some(rss / ((rows - p) as f64 * s2)),
             _ => None,

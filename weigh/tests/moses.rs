@@ -262,3 +262,69 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(Weigher::new(&s, &[il]).is_err());
     assert!(Weigher::new(&s, &[ils[0].clone(), ils[0].clone()]).is_err());
 }
+
+/// A long window of several vehicles (rows far beyond one block of the solve's block-wise QR)
+/// weighs as the dense least squares of the whole window, built and solved here apart: the
+/// weights, the residual and the condition number.
+#[test]
+fn a_long_window_of_many_vehicles_solves_as_the_dense_least_squares() {
+    let s = site();
+    let ils = lines(&s, true);
+    let n = 12_000; // 23.4 s: 4 weighing channels × 12,000 rows, several blocks each
+    let mut trucks = Vec::new();
+    for (k, (lane, t0)) in [(1, 0.5), (2, 4.0), (1, 9.0), (2, 14.5)].into_iter().enumerate() {
+        let w: Vec<f64> = WEIGHTS.iter().map(|x| x * (1.0 + 0.1 * k as f64)).collect();
+        trucks.push((truck(lane, t0, 18.0), w));
+    }
+    let mut data = window(&s, &ils, &trucks, n);
+    add_noise(&mut data, 0.5, 11);
+    let vehicles: Vec<VehicleAxles> = trucks.iter().map(|(v, _)| v.clone()).collect();
+    let r = Weigher::new(&s, &ils)
+        .unwrap()
+        .weigh(&Window::new(&data, 10, FS).unwrap(), &vehicles, None)
+        .unwrap();
+    assert_eq!(r[0].signals, SignalsUsed::Channels);
+
+    // The dense reference: one column per axle, the window of that axle alone at 1 kN, on
+    // the four weighing channels.
+    let weigh_ch: Vec<usize> = ["G1_x10", "G2_x10", "G3_x10", "G4_x10"]
+        .iter()
+        .map(|c| s.channel_index(c).unwrap())
+        .collect();
+    let rows = weigh_ch.len() * n;
+    let stack = |win: &[f64]| -> Vec<f64> {
+        weigh_ch.iter().flat_map(|&c| win[c * n..(c + 1) * n].iter().copied()).collect()
+    };
+    let mut cols = Vec::new();
+    for (v, w) in &trucks {
+        for i in 0..w.len() {
+            let mut unit = vec![0.0; w.len()];
+            unit[i] = 1.0;
+            cols.extend(stack(&window(&s, &ils, &[(v.clone(), unit)], n)));
+        }
+    }
+    let p = cols.len() / rows;
+    let a = nalgebra::DMatrix::from_column_slice(rows, p, &cols);
+    let b = nalgebra::DVector::from_vec(stack(&data));
+    let svd = a.clone().svd(true, true);
+    let x = svd.solve(&b, 1e-12).unwrap();
+    let resid = (&b - &a * &x).norm_squared();
+    let got: Vec<f64> = r.iter().flat_map(|v| v.axle_weights_kn.iter().copied()).collect();
+    assert_eq!(got.len(), p);
+    for (g, e) in got.iter().zip(x.iter()) {
+        assert!(rel(*g, *e) < 1e-9, "{g} vs the dense solution {e}");
+    }
+    let rms = (resid / rows as f64).sqrt();
+    assert!(
+        rel(r[0].residual_rms_microstrain, rms) < 1e-9,
+        "{} vs {rms}",
+        r[0].residual_rms_microstrain
+    );
+    let sv = &svd.singular_values;
+    let cond = sv.max() / sv.min();
+    assert!(rel(r[0].condition_number, cond) < 1e-6, "{} vs {cond}", r[0].condition_number);
+    // And it is the truth's neighbourhood (0.5 µε of noise on 23 s of four channels).
+    for ((g, _), (_, w)) in r.iter().map(|v| (v.gvw_kn, ())).zip(&trucks) {
+        assert!(rel(g, w.iter().sum()) < 0.01, "gvw {g}");
+    }
+}
