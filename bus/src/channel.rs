@@ -208,7 +208,7 @@ where
             .listener_builder()
             .create()
             .map_err(|e| BusError::iox("create listener", self.name, e))?;
-        Ok(BusSubscriber { name: self.name, subscriber, listener })
+        Ok(BusSubscriber { name: self.name, subscriber, listener, forget_read: false })
     }
 }
 
@@ -546,6 +546,8 @@ where
     name: &'static str,
     subscriber: Subscriber<S, P, H>,
     listener: Listener<S>,
+    /// [`BusSubscriber::forgetting_read_pages`].
+    forget_read: bool,
 }
 
 impl<S, P, H> BusSubscriber<S, P, H>
@@ -584,6 +586,64 @@ where
     pub fn name(&self) -> &'static str {
         self.name
     }
+
+    /// Makes [`Self::done_with`] give up this process's mapping of the pages a payload read
+    /// in place lay on, on the inter-process services (`ipc`, `ipc_threadsafe`; elsewhere it
+    /// does nothing).
+    ///
+    /// For the readers of payloads whose length varies widely, like the event windows: a
+    /// reader's resident memory counts every page of the pool it ever read and that still
+    /// holds data (`RssShmem`), so it follows the windows that the publisher's slots happen to
+    /// hold, up to the pool's size, though the pages are one set in the system, the
+    /// publisher's. With this, a reader's resident memory holds the windows it is reading.
+    /// The cost is one system call per payload and page faults when a payload is read again.
+    #[must_use]
+    pub fn forgetting_read_pages(mut self) -> Self {
+        self.forget_read = true;
+        self
+    }
+
+    /// Call when this process is done with `values`, a payload of one of this subscriber's
+    /// samples that it still holds: with [`Self::forgetting_read_pages`] on an inter-process
+    /// service, the whole pages inside it leave this process's mapping (`madvise(MADV_DONTNEED)`
+    /// on Linux: on a shared mapping the data stay in the shared-memory file, and a later
+    /// read maps them again). Best effort: a refusal leaves them as they are.
+    pub fn done_with<T>(&self, values: &[T])
+    where
+        S: 'static,
+    {
+        if !self.forget_read || !is_inter_process::<S>() {
+            return;
+        }
+        #[cfg(target_os = "linux")]
+        {
+            let page = page_size();
+            let base = values.as_ptr() as usize;
+            let start = base.next_multiple_of(page);
+            let end = (base + std::mem::size_of_val(values)) / page * page;
+            if end > start {
+                // SAFETY: [start, end) lies inside `values`, a payload in an inter-process
+                // service's shared-memory segment, which iceoryx2 maps shared (the readers see
+                // the publisher's writes through it). MADV_DONTNEED on a shared mapping drops
+                // this process's page-table entries only: the data stay in the file, and any
+                // later read of `values` (still borrowed, so unchanged) faults them back in.
+                // It never zero-fills, as it would on private anonymous memory, which is why
+                // process-local services are left out.
+                let _ = unsafe {
+                    libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_DONTNEED)
+                };
+            }
+        }
+    }
+}
+
+/// Whether `S` is one of iceoryx2's inter-process services, whose payloads lie in shared
+/// memory mapped shared.
+fn is_inter_process<S: Service + 'static>() -> bool {
+    use std::any::TypeId;
+    let t = TypeId::of::<S>();
+    t == TypeId::of::<iceoryx2::service::ipc::Service>()
+        || t == TypeId::of::<iceoryx2::service::ipc_threadsafe::Service>()
 }
 
 impl<S, P, H> BusSubscriber<S, P, H>

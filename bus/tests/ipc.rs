@@ -302,3 +302,57 @@ fn a_releasing_publisher_gives_back_the_pages_a_long_window_left_in_its_slots() 
     assert!(freed[0] < 1024, "a plain publisher keeps the pages: {} kB freed", freed[0]);
     assert!(freed[1] >= 4 * 1024, "a releasing one frees them: {} kB freed", freed[1]);
 }
+
+#[test]
+fn a_forgetting_reader_gives_up_its_mapping_of_what_it_read_and_reads_it_again_unchanged() {
+    // Long windows from a plain publisher, each read whole by a subscriber of this process:
+    // the subscriber's mapping keeps the pages it read, unless it forgets them when done.
+    const SLOT: usize = 1 << 20;
+    let mut resident = Vec::new();
+    for forget in [false, true] {
+        let prefix = unique_prefix(if forget { "fgt" } else { "kpr" });
+        let p = prefix.clone();
+        let (tx, rx) = std::sync::mpsc::channel();
+        watchdog(30, move || {
+            let mut cfg = BusConfig::with_prefix(p.clone());
+            cfg.event.history_size = 0;
+            cfg.event.subscriber_buffer = 2;
+            cfg.event_initial_values = SLOT;
+            let node = cfg.node::<I>("fgt").expect("node");
+            let ev = services::event(&node, &cfg).expect("event");
+            let sub = ev.subscriber().expect("sub");
+            let sub = if forget { sub.forgetting_read_pages() } else { sub };
+            let publ = ev.publisher().expect("pub");
+            let before = rss_of_prefix_kb(&p);
+            for round in 0..4u32 {
+                let h = bwim_bus::EventHeader {
+                    event_id: u64::from(round),
+                    channels: 1,
+                    samples: SLOT as u32,
+                    ..Default::default()
+                };
+                publ.send_from_fn(&h, SLOT, |i| (i as u32 ^ round) as f32, |_| ()).expect("send");
+                let s = sub.receive().expect("receive").expect("an event");
+                let sum = |v: &[f32]| v.iter().map(|&x| f64::from(x)).sum::<f64>();
+                let first = sum(s.payload());
+                sub.done_with(s.payload());
+                // Still borrowed: read again, unchanged.
+                assert_eq!(sum(s.payload()), first, "round {round}: the data changed");
+                assert_eq!(s.payload()[12_345], (12_345u32 ^ round) as f32);
+                sub.done_with(s.payload());
+            }
+            tx.send(rss_of_prefix_kb(&p).saturating_sub(before)).expect("result");
+        });
+        leftovers::remove(&prefix);
+        resident.push(rx.recv().expect("resident"));
+    }
+    // Both keep the publisher's pages of the slot (≥ 4 MiB); the plain reader also its own
+    // mapping of them, the forgetting one not.
+    assert!(resident[0] >= 8 * 1024, "a plain reader keeps them: {} kB", resident[0]);
+    assert!(
+        resident[0] - resident[1] >= 4 * 1024 - 64,
+        "a forgetting reader gives its mapping up: {} → {} kB",
+        resident[0],
+        resident[1]
+    );
+}

@@ -263,7 +263,7 @@ pub struct IdentifyResume {
 /// `ready` is called once the ports exist and are connected. After the end of stream it
 /// lingers until its readers are gone, at most [`DEFAULT_LINGER`] ([`crate::linger`]).
 /// `resume`: this stage takes over from a crashed one ([`IdentifyResume`]).
-pub fn run_identify<S: Service>(
+pub fn run_identify<S: Service + 'static>(
     bus: &BusConfig,
     site: &Site,
     resume: IdentifyResume,
@@ -276,7 +276,9 @@ where
     let node = bus.node::<S>("bwim-identify")?;
     let ev = services::event(&node, bus)?;
     let ax = services::axles(&node, bus)?;
-    let input = ev.subscriber()?;
+    // A window's pages leave this process's mapping once it is identified (see
+    // `BusSubscriber::forgetting_read_pages`): its resident memory is then its own.
+    let input = ev.subscriber()?.forgetting_read_pages();
     input.update_connections()?;
     let output = ax.publisher()?;
     let state = RefCell::new(IdentifyState::new(site)?);
@@ -338,6 +340,7 @@ where
                 }
                 let flow =
                     state.borrow_mut().on_event_identified(&h, s.payload(), &output, pre, *t_in);
+                input.done_with(s.payload());
                 heap.after_input();
                 settings.pause_after_input();
                 if flow == Flow::Stop {

@@ -461,7 +461,7 @@ impl WeighState {
 
 /// Runs the weigh stage on the bus of `bus` until both inputs ended, a signal or the stop
 /// flag. `ready` is called once the ports exist and are connected.
-pub fn run_weigh<S: Service>(
+pub fn run_weigh<S: Service + 'static>(
     bus: &BusConfig,
     site: &Site,
     options: &WeighOptions,
@@ -475,7 +475,9 @@ where
     let ev = services::event(&node, bus)?;
     let ax = services::axles(&node, bus)?;
     let ve = services::vehicle(&node, bus)?;
-    let events = ev.subscriber()?;
+    // A window's pages leave this process's mapping once it is low-passed and kept (see
+    // `BusSubscriber::forgetting_read_pages`).
+    let events = ev.subscriber()?.forgetting_read_pages();
     let axles = ax.subscriber()?;
     events.update_connections()?;
     axles.update_connections()?;
@@ -492,6 +494,7 @@ where
             silence.heard();
             let h = *s.user_header();
             let flow = state.borrow_mut().on_event(&h, s.payload(), &output);
+            events.done_with(s.payload());
             heap.after_input();
             settings.pause_after_input();
             flow
