@@ -269,6 +269,35 @@ fn send_windows(
     rss_of_prefix_kb(prefix)
 }
 
+type EventPub = bwim_bus::BusPublisher<I, [f32], bwim_bus::EventHeader>;
+type EventSub = bwim_bus::BusSubscriber<I, [f32], bwim_bus::EventHeader>;
+
+/// Runs `body` under a watchdog with an event publisher and subscriber on a fresh prefix
+/// (slots of `slot` values, no history, a buffer of two) and that prefix; returns what it
+/// returns, once the prefix's files are removed.
+fn with_event_ports<T: Send + 'static>(
+    tag: &str,
+    slot: usize,
+    body: impl FnOnce(EventPub, EventSub, &str) -> T + Send + 'static,
+) -> T {
+    let prefix = unique_prefix(tag);
+    let p = prefix.clone();
+    let (tx, rx) = std::sync::mpsc::channel();
+    watchdog(30, move || {
+        let mut cfg = BusConfig::with_prefix(p.clone());
+        cfg.event.history_size = 0;
+        cfg.event.subscriber_buffer = 2;
+        cfg.event_initial_values = slot;
+        let node = cfg.node::<I>("pages").expect("node");
+        let ev = services::event(&node, &cfg).expect("event");
+        let sub = ev.subscriber().expect("sub");
+        let publ = ev.publisher().expect("pub");
+        tx.send(body(publ, sub, &p)).expect("result");
+    });
+    leftovers::remove(&prefix);
+    rx.recv().expect("result")
+}
+
 #[test]
 fn a_releasing_publisher_gives_back_the_pages_a_long_window_left_in_its_slots() {
     // Slots of 1 Mi values (4 MiB). Long windows touch whole slots, in the publisher's and
@@ -277,27 +306,18 @@ fn a_releasing_publisher_gives_back_the_pages_a_long_window_left_in_its_slots() 
     const SLOT: usize = 1 << 20;
     let mut freed = Vec::new();
     for release in [false, true] {
-        let prefix = unique_prefix(if release { "rel" } else { "kep" });
-        let p = prefix.clone();
-        let (tx, rx) = std::sync::mpsc::channel();
-        watchdog(30, move || {
-            let mut cfg = BusConfig::with_prefix(p.clone());
-            cfg.event.history_size = 0;
-            cfg.event.subscriber_buffer = 2;
-            cfg.event_initial_values = SLOT;
-            let node = cfg.node::<I>("rel").expect("node");
-            let ev = services::event(&node, &cfg).expect("event");
-            let sub = ev.subscriber().expect("sub");
-            let publ = ev.publisher().expect("pub");
-            let publ = if release { publ.releasing_unused_pages() } else { publ };
-            let before = rss_of_prefix_kb(&p);
-            let long = send_windows(&publ, &sub, SLOT, 4, &p);
-            assert!(long >= before + 4 * 1024, "long windows resident: {before} → {long} kB");
-            let short = send_windows(&publ, &sub, 16, 64, &p);
-            tx.send(long.saturating_sub(short)).expect("result");
-        });
-        leftovers::remove(&prefix);
-        freed.push(rx.recv().expect("freed"));
+        freed.push(with_event_ports(
+            if release { "rel" } else { "kep" },
+            SLOT,
+            move |publ, sub, p| {
+                let publ = if release { publ.releasing_unused_pages() } else { publ };
+                let before = rss_of_prefix_kb(p);
+                let long = send_windows(&publ, &sub, SLOT, 4, p);
+                assert!(long >= before + 4 * 1024, "long windows resident: {before} → {long} kB");
+                let short = send_windows(&publ, &sub, 16, 64, p);
+                long.saturating_sub(short)
+            },
+        ));
     }
     assert!(freed[0] < 1024, "a plain publisher keeps the pages: {} kB freed", freed[0]);
     assert!(freed[1] >= 4 * 1024, "a releasing one frees them: {} kB freed", freed[1]);
@@ -310,41 +330,33 @@ fn a_forgetting_reader_gives_up_its_mapping_of_what_it_read_and_reads_it_again_u
     const SLOT: usize = 1 << 20;
     let mut resident = Vec::new();
     for forget in [false, true] {
-        let prefix = unique_prefix(if forget { "fgt" } else { "kpr" });
-        let p = prefix.clone();
-        let (tx, rx) = std::sync::mpsc::channel();
-        watchdog(30, move || {
-            let mut cfg = BusConfig::with_prefix(p.clone());
-            cfg.event.history_size = 0;
-            cfg.event.subscriber_buffer = 2;
-            cfg.event_initial_values = SLOT;
-            let node = cfg.node::<I>("fgt").expect("node");
-            let ev = services::event(&node, &cfg).expect("event");
-            let sub = ev.subscriber().expect("sub");
-            let sub = if forget { sub.forgetting_read_pages() } else { sub };
-            let publ = ev.publisher().expect("pub");
-            let before = rss_of_prefix_kb(&p);
-            for round in 0..4u32 {
-                let h = bwim_bus::EventHeader {
-                    event_id: u64::from(round),
-                    channels: 1,
-                    samples: SLOT as u32,
-                    ..Default::default()
-                };
-                publ.send_from_fn(&h, SLOT, |i| (i as u32 ^ round) as f32, |_| ()).expect("send");
-                let s = sub.receive().expect("receive").expect("an event");
-                let sum = |v: &[f32]| v.iter().map(|&x| f64::from(x)).sum::<f64>();
-                let first = sum(s.payload());
-                sub.done_with(s.payload());
-                // Still borrowed: read again, unchanged.
-                assert_eq!(sum(s.payload()), first, "round {round}: the data changed");
-                assert_eq!(s.payload()[12_345], (12_345u32 ^ round) as f32);
-                sub.done_with(s.payload());
-            }
-            tx.send(rss_of_prefix_kb(&p).saturating_sub(before)).expect("result");
-        });
-        leftovers::remove(&prefix);
-        resident.push(rx.recv().expect("resident"));
+        resident.push(with_event_ports(
+            if forget { "fgt" } else { "kpr" },
+            SLOT,
+            move |publ, sub, p| {
+                let sub = if forget { sub.forgetting_read_pages() } else { sub };
+                let before = rss_of_prefix_kb(p);
+                for round in 0..4u32 {
+                    let h = bwim_bus::EventHeader {
+                        event_id: u64::from(round),
+                        channels: 1,
+                        samples: SLOT as u32,
+                        ..Default::default()
+                    };
+                    publ.send_from_fn(&h, SLOT, |i| (i as u32 ^ round) as f32, |_| ())
+                        .expect("send");
+                    let s = sub.receive().expect("receive").expect("an event");
+                    let sum = |v: &[f32]| v.iter().map(|&x| f64::from(x)).sum::<f64>();
+                    let first = sum(s.payload());
+                    sub.done_with(s.payload());
+                    // Still borrowed: read again, unchanged.
+                    assert_eq!(sum(s.payload()), first, "round {round}: the data changed");
+                    assert_eq!(s.payload()[12_345], (12_345u32 ^ round) as f32);
+                    sub.done_with(s.payload());
+                }
+                rss_of_prefix_kb(p).saturating_sub(before)
+            },
+        ));
     }
     // Both keep the publisher's pages of the slot (≥ 4 MiB); the plain reader also its own
     // mapping of them, the forgetting one not.
