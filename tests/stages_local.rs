@@ -184,3 +184,58 @@ fn stage_threads_give_the_pipelines_records() {
     });
     bwim_bus::leftovers::remove(&prefix);
 }
+
+/// The weigh step low-passes and keeps only the channels the weighing reads (every lane's
+/// `weigh_channels`): the same values as the whole window low-passed, and a change in any
+/// other channel changes nothing of the weighing.
+#[test]
+fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
+    use bwim_filter::{EventDetector, Lowpass};
+    use bwim_stages::event_window::EventView;
+    use bwim_stages::process::{EventStages, IdentifyStep, WeighStep};
+    let (site, bridge) = site();
+    let samples = simulate(&site, &bridge, 1, 3);
+    let mut detector = EventDetector::new(&site).expect("detector");
+    let mut events = Vec::new();
+    detector.push_block(0, &samples, &mut events).expect("detect");
+    detector.flush(&mut events);
+    let event = events.iter().find(|e| e.len > 0).expect("an event");
+    let (h, data) = EventStages::new(&site).expect("stages").wire_event(event);
+    let nc = site.channels.len();
+    let view = EventView::new(&h, &data, nc).expect("view");
+    let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
+    assert!(err.is_none(), "{err:?}");
+    let step = WeighStep::new(&site).expect("weigh");
+    let weighed: Vec<usize> = ["G1_x10", "G2_x10", "G3_x10", "G4_x10"]
+        .iter()
+        .map(|c| site.channel_index(c).expect("channel"))
+        .collect();
+    let mut sorted = weighed.clone();
+    sorted.sort_unstable();
+    assert_eq!(step.channels(), sorted.as_slice(), "the default site weighs its midspan gauges");
+    let prepared = step.prepare(&view);
+    let kept = prepared.filtered.as_ref().expect("low-passed");
+    let n = view.len();
+    assert_eq!(kept.len(), n * 4, "4 of {nc} channels kept");
+    // Equal to the whole window low-passed, channel by channel.
+    let mut lp =
+        Lowpass::design(h.filter_order as usize, h.cutoff_hz, h.sample_rate_hz).expect("design");
+    let all = view.to_f64();
+    let mut out = vec![0.0; all.len()];
+    lp.filtfilt_channels(&all, nc, &mut out).expect("filtfilt");
+    for (k, &c) in step.channels().iter().enumerate() {
+        for i in 0..n {
+            assert_eq!(kept[k * n + i], out[c * n + i] as f32, "channel {c} sample {i}");
+        }
+    }
+    let records = step.weigh(&prepared, &mut axles.clone()).expect("weighed");
+    assert!(records.iter().any(|r| r.gvw_kn > 50.0), "the truck weighed: {records:?}");
+    // Another channel changed (one the weighing never reads): the same records.
+    let other = (0..nc).find(|c| !weighed.contains(c)).expect("an unweighed channel");
+    let mut changed = data.clone();
+    changed[other * n..(other + 1) * n].iter_mut().enumerate().for_each(|(i, v)| *v += i as f32);
+    let view2 = EventView::new(&h, &changed, nc).expect("view");
+    let prepared2 = step.prepare(&view2);
+    assert_eq!(prepared2.filtered, prepared.filtered);
+    assert_eq!(step.weigh(&prepared2, &mut axles.clone()).expect("weighed"), records);
+}

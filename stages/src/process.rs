@@ -100,14 +100,17 @@ impl IdentifyStep {
     }
 }
 
-/// An event window ready for weighing: its header and the low-passed samples.
+/// An event window ready for weighing: its header and the low-passed samples of the
+/// channels the weighing reads.
 #[derive(Debug, Clone)]
 pub struct PreparedEvent {
     /// The event's header.
     pub header: EventHeader,
-    /// Channel-major low-passed samples (µε), or why the low-pass failed. Kept as f32, like
-    /// the window on the bus (relative rounding 6·10⁻⁸, far below any strain noise): the
-    /// weigh stage holds one per event waiting for its axles, so this halves its memory.
+    /// Channel-major low-passed samples (µε) of the site channels [`WeighStep::channels`]
+    /// names, in that order, or why the low-pass failed. Kept as f32, like the window on the
+    /// bus (relative rounding 6·10⁻⁸, far below any strain noise), and only the weighed
+    /// channels (4 of the default site's 10): the weigh stage holds one per event waiting
+    /// for its axles.
     pub filtered: Result<Vec<f32>, String>,
 }
 
@@ -161,6 +164,11 @@ struct Cut {
 /// The weigh stage's work.
 pub struct WeighStep {
     weigher: Weigher,
+    /// Site indices of the channels the weighing reads (every lane's `weigh_channels`),
+    /// increasing.
+    channels: Vec<usize>,
+    /// The site's channel count.
+    site_channels: usize,
     classes: Option<ClassTable>,
     split_unclassified: bool,
     split_min_gap_m: f64,
@@ -169,8 +177,18 @@ pub struct WeighStep {
 impl WeighStep {
     /// Prepares the weighing of `site` and its class table (`site.classify`).
     pub fn new(site: &Site) -> Result<Self, PipelineError> {
+        let mut channels: Vec<usize> = site
+            .lanes
+            .iter()
+            .flat_map(|l| l.weigh_channels.iter())
+            .filter_map(|name| site.channel_index(name))
+            .collect();
+        channels.sort_unstable();
+        channels.dedup();
         Ok(WeighStep {
             weigher: Weigher::from_site(site)?,
+            channels,
+            site_channels: site.channels.len(),
             classes: class_table(site)?,
             split_unclassified: site.classify.split_unclassified,
             split_min_gap_m: site.classify.split_min_gap_m,
@@ -227,15 +245,26 @@ impl WeighStep {
         out
     }
 
-    /// Low-passes the window of `view` with its header's cut-off and order (zero-phase), as
-    /// [`bwim_filter::filter_event`] does.
+    /// Site indices of the channels the weighing reads, the channels of
+    /// [`PreparedEvent::filtered`].
+    pub fn channels(&self) -> &[usize] {
+        &self.channels
+    }
+
+    /// Low-passes the weighed channels of the window of `view` with its header's cut-off and
+    /// order (zero-phase), as [`bwim_filter::filter_event`] does each channel.
     pub fn prepare(&self, view: &EventView) -> PreparedEvent {
         let h = view.header;
         let filtered = (|| -> Result<Vec<f32>, FilterError> {
             let mut lp = Lowpass::design(h.filter_order as usize, h.cutoff_hz, h.sample_rate_hz)?;
-            let data = view.to_f64();
+            let n = view.len();
+            let data: Vec<f64> = self
+                .channels
+                .iter()
+                .flat_map(|&c| view.data[c * n..(c + 1) * n].iter().map(|&v| f64::from(v)))
+                .collect();
             let mut out = vec![0.0; data.len()];
-            lp.filtfilt_channels(&data, view.channels(), &mut out)?;
+            lp.filtfilt_channels(&data, self.channels.len(), &mut out)?;
             Ok(out.iter().map(|&v| v as f32).collect())
         })()
         .map_err(|e| PipelineError::Filter(e).to_string());
@@ -257,12 +286,28 @@ impl WeighStep {
             return Ok(Vec::new());
         }
         let h = &event.header;
-        let filtered: Vec<f64> =
-            event.filtered.as_ref().map_err(Clone::clone)?.iter().map(|&v| f64::from(v)).collect();
+        let kept = event.filtered.as_ref().map_err(Clone::clone)?;
+        // The whole window again, for the weigher's channel indices: the weighed channels
+        // low-passed, the others (never read) zero.
+        let n = h.samples as usize;
+        if kept.len() != n * self.channels.len() {
+            return Err(format!(
+                "event {}: {} low-passed values for {} weighed channels × {n} samples",
+                h.event_id,
+                kept.len(),
+                self.channels.len()
+            ));
+        }
+        let mut filtered = vec![0.0f64; n * self.site_channels];
+        for (k, &c) in self.channels.iter().enumerate() {
+            for (o, &v) in filtered[c * n..(c + 1) * n].iter_mut().zip(&kept[k * n..(k + 1) * n]) {
+                *o = f64::from(v);
+            }
+        }
         let fs = h.sample_rate_hz;
         let input: Vec<_> = vehicles.iter().map(|a| weigh_axles(a, h.first_sample, fs)).collect();
         let weights = (|| -> Result<_, PipelineError> {
-            let w = WeighWindow::new(&filtered, h.channels as usize, fs)?;
+            let w = WeighWindow::new(&filtered, self.site_channels, fs)?;
             Ok(self.weigher.weigh(&w, &input, None)?)
         })()
         .map_err(|e| e.to_string())?;

@@ -1,9 +1,10 @@
 //! The weigh stage: **event** + **axles** → **vehicle** and the record sinks.
 //!
 //! Both weigh and identify read the same event window in shared memory. On an event, weigh
-//! low-passes the window (read in place) with the header's zero-phase Butterworth and keeps
-//! the result by event id ([`WeighStep::prepare`]): the sample is released at once, and the
-//! filtering overlaps identification. On axles records it collects them by event id; once it
+//! low-passes the channels the weighing reads (read in place) with the header's zero-phase
+//! Butterworth and keeps the result by event id ([`WeighStep::prepare`]): the sample is
+//! released at once (and its pages leave this process's mapping), and the filtering
+//! overlaps identification. On axles records it collects them by event id; once it
 //! has an event's `LAST_OF_EVENT` record and the event, it weighs the event's vehicles
 //! together ([`WeighStep::weigh`]), publishes each on **vehicle**, writes it to every sink and
 //! records its latency.
