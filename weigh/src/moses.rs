@@ -125,8 +125,10 @@ type ChosenSignals = (SignalsUsed, Vec<SignalDef>, Vec<Vec<Response>>);
 
 /// Rows of A built at a time (per fitted signal): the solve's memory is this many rows of A,
 /// not the window's (4 channels × 60 s × 512 Hz × 59 unknowns of the soak's longest event
-/// would be 58 MB, three copies of it in the whole-matrix QR).
-const CHUNK_ROWS: usize = 4096;
+/// would be 58 MB, three copies of it in the whole-matrix QR). Each block's QR costs p extra
+/// rows, 6 % more work at 59 unknowns; 4096 rows held 4 MB for such an event, and glibc
+/// keeps freed buffers of that size resident.
+const CHUNK_ROWS: usize = 1024;
 
 /// One unknown: (vehicle, [(axle, share of the unknown carried by that axle)]).
 type Unknown = (usize, Vec<(usize, f64)>);
