@@ -362,7 +362,7 @@ fn a_forgetting_reader_gives_up_its_mapping_of_what_it_read_and_reads_it_again_u
     // mapping of them, the forgetting one not.
     assert!(resident[0] >= 8 * 1024, "a plain reader keeps them: {} kB", resident[0]);
     assert!(
-        resident[0] - resident[1] >= 4 * 1024 - 64,
+        resident[0].saturating_sub(resident[1]) >= 4 * 1024 - 64,
         "a forgetting reader gives its mapping up: {} → {} kB",
         resident[0],
         resident[1]

@@ -164,8 +164,7 @@ struct Cut {
 /// The weigh stage's work.
 pub struct WeighStep {
     weigher: Weigher,
-    /// Site indices of the channels the weighing reads (every lane's `weigh_channels`),
-    /// increasing.
+    /// Site indices of the channels the weighing reads ([`Weigher::channels_read`]).
     channels: Vec<usize>,
     /// The site's channel count.
     site_channels: usize,
@@ -177,17 +176,10 @@ pub struct WeighStep {
 impl WeighStep {
     /// Prepares the weighing of `site` and its class table (`site.classify`).
     pub fn new(site: &Site) -> Result<Self, PipelineError> {
-        let mut channels: Vec<usize> = site
-            .lanes
-            .iter()
-            .flat_map(|l| l.weigh_channels.iter())
-            .filter_map(|name| site.channel_index(name))
-            .collect();
-        channels.sort_unstable();
-        channels.dedup();
+        let weigher = Weigher::from_site(site)?;
         Ok(WeighStep {
-            weigher: Weigher::from_site(site)?,
-            channels,
+            channels: weigher.channels_read(),
+            weigher,
             site_channels: site.channels.len(),
             classes: class_table(site)?,
             split_unclassified: site.classify.split_unclassified,

@@ -152,6 +152,22 @@ impl Weigher {
         &self.settings
     }
 
+    /// Site indices of the channels a weighing may read, increasing: every lane's weighing
+    /// channels (its weighing sum, or each of them stacked). A window's other channels are
+    /// never read.
+    pub fn channels_read(&self) -> Vec<usize> {
+        let mut channels: Vec<usize> = self
+            .site
+            .lanes
+            .iter()
+            .filter_map(|l| SignalDef::lane_sum(&self.site, l.id).ok())
+            .flat_map(|sum| sum.terms.into_iter().map(|(c, _)| c))
+            .collect();
+        channels.sort_unstable();
+        channels.dedup();
+        channels
+    }
+
     fn resolve(
         &self,
         signals: &[SignalDef],
@@ -244,17 +260,12 @@ impl Weigher {
         let n = window.samples();
         let fs = window.sample_rate_hz();
         let length = self.site.bridge.length_m();
-        let lane_of = |j: usize| lanes.iter().position(|&l| l == vehicles[j].lane).unwrap_or(0);
-        let direction = |j: usize| {
-            self.site.lane(vehicles[j].lane).map(|l| l.direction).unwrap_or(Direction::Positive)
-        };
-
-        // Axle positions, evaluated where needed (a long event of many vehicles holds
-        // signals × samples × axles of them: not kept).
-        let dirs: Vec<Direction> = (0..vehicles.len()).map(direction).collect();
-        let lane_idx: Vec<usize> = (0..vehicles.len()).map(lane_of).collect();
-        let x_of =
-            |j: usize, i: usize, k: usize| vehicles[j].axle_x_m(i, k as f64 / fs, dirs[j], length);
+        let lane_of: Vec<usize> =
+            vehicles.iter().map(|v| lanes.iter().position(|&l| l == v.lane).unwrap_or(0)).collect();
+        let direction: Vec<Direction> = vehicles
+            .iter()
+            .map(|v| self.site.lane(v.lane).map(|l| l.direction).unwrap_or(Direction::Positive))
+            .collect();
 
         // Unknowns.
         let mut unknowns: Vec<Unknown> = Vec::new();
@@ -273,17 +284,61 @@ impl Weigher {
         // The measured signals (the right-hand side, signal-major).
         let b: Vec<Vec<f64>> = signals.iter().map(|sig| sig.compute(window)).collect();
         let rows = signals.len() * n;
-        // Entry (signal s, sample k) of the column of unknown u.
-        let entry = |s: usize, u: usize, k: usize| {
-            let (j, axles) = &unknowns[u];
-            let resp = &responses[s][lane_idx[*j]];
-            axles.iter().map(|&(i, share)| share * self.ils.eval(resp, x_of(*j, i, k))).sum::<f64>()
+
+        // Axle positions block by block of `CHUNK_ROWS` samples (a long event of many vehicles
+        // would hold samples × axles of them): axle i of vehicle j at row `first_axle[j] + i`
+        // of `x`, sample k0 + r in column r.
+        let first_axle: Vec<usize> = vehicles
+            .iter()
+            .scan(0, |acc, v| {
+                let f = *acc;
+                *acc += v.axles();
+                Some(f)
+            })
+            .collect();
+        let n_axles: usize = vehicles.iter().map(VehicleAxles::axles).sum();
+        let mut x = vec![0.0; n_axles * CHUNK_ROWS];
+        let positions = |x: &mut [f64], k0: usize, m: usize| {
+            for (j, v) in vehicles.iter().enumerate() {
+                for i in 0..v.axles() {
+                    let row = &mut x[(first_axle[j] + i) * CHUNK_ROWS..][..m];
+                    for (r, xv) in row.iter_mut().enumerate() {
+                        *xv = v.axle_x_m(i, (k0 + r) as f64 / fs, direction[j], length);
+                    }
+                }
+            }
+        };
+        // Entry (signal s, block row r) of the column of unknown u, from the block's positions.
+        let entry = |x: &[f64], s: usize, u: usize, r: usize| {
+            let (j, parts) = &unknowns[u];
+            let resp = &responses[s][lane_of[*j]];
+            parts
+                .iter()
+                .map(|&(i, share)| {
+                    share * self.ils.eval(resp, x[(first_axle[*j] + i) * CHUNK_ROWS + r])
+                })
+                .sum::<f64>()
         };
 
-        // Columns that never see a load are left out (weight 0, flagged).
-        let included: Vec<usize> = (0..unknowns.len())
-            .filter(|&u| (0..signals.len()).any(|s| (0..n).any(|k| entry(s, u, k) != 0.0)))
-            .collect();
+        // First pass: the quiet samples (no axle on the bridge: the noise estimate) and the
+        // columns that ever see a load (the others are left out: weight 0, flagged).
+        let mut quiet: Vec<usize> = Vec::new();
+        let mut seen = vec![false; unknowns.len()];
+        for k0 in (0..n).step_by(CHUNK_ROWS) {
+            let m = CHUNK_ROWS.min(n - k0);
+            positions(&mut x, k0, m);
+            quiet.extend(
+                (0..m)
+                    .filter(|&r| {
+                        (0..n_axles).all(|a| !(0.0..=length).contains(&x[a * CHUNK_ROWS + r]))
+                    })
+                    .map(|r| k0 + r),
+            );
+            for (u, seen) in seen.iter_mut().enumerate().filter(|(_, s)| !**s) {
+                *seen = (0..signals.len()).any(|s| (0..m).any(|r| entry(&x, s, u, r) != 0.0));
+            }
+        }
+        let included: Vec<usize> = (0..unknowns.len()).filter(|&u| seen[u]).collect();
         let mut w_all = vec![0.0; unknowns.len()];
         let mut converged = true;
         let mut condition_number = f64::INFINITY;
@@ -294,42 +349,18 @@ impl Weigher {
         if p == 0 {
             tail = b.iter().flatten().map(|v| v * v).sum();
         } else {
-            // The tall system reduced block by block: [R; A_block] = Q' R', so only one block
-            // of rows of A is ever held (`CHUNK_ROWS`), whatever the event's length.
+            // Second pass: the tall system reduced block by block, [R; A_block] = Q' R', so
+            // only one block of rows of A is ever held, whatever the event's length.
             let mut col_sq = 0.0;
-            let axles: Vec<(usize, usize)> = vehicles
-                .iter()
-                .enumerate()
-                .flat_map(|(j, v)| (0..v.axles()).map(move |i| (j, i)))
-                .collect();
-            let first_axle: Vec<usize> = vehicles
-                .iter()
-                .scan(0, |acc, v| {
-                    let f = *acc;
-                    *acc += v.axles();
-                    Some(f)
-                })
-                .collect();
-            let mut x = vec![0.0; axles.len() * CHUNK_ROWS];
             for k0 in (0..n).step_by(CHUNK_ROWS) {
                 let m = CHUNK_ROWS.min(n - k0);
-                // The chunk's axle positions, once for every signal.
-                for (a, &(j, i)) in axles.iter().enumerate() {
-                    for row in 0..m {
-                        x[a * CHUNK_ROWS + row] = x_of(j, i, k0 + row);
-                    }
-                }
+                positions(&mut x, k0, m);
                 for (s, y) in b.iter().enumerate() {
                     let mut stacked = DMatrix::<f64>::zeros(p + m, p);
                     stacked.rows_mut(0, p).copy_from(&r);
                     for (col, &u) in included.iter().enumerate() {
-                        let (j, parts) = &unknowns[u];
-                        let resp = &responses[s][lane_idx[*j]];
-                        for &(i, share) in parts {
-                            let xs = &x[(first_axle[*j] + i) * CHUNK_ROWS..][..m];
-                            for (row, &xv) in xs.iter().enumerate() {
-                                stacked[(p + row, col)] += share * self.ils.eval(resp, xv);
-                            }
+                        for row in 0..m {
+                            stacked[(p + row, col)] = entry(&x, s, u, row);
                         }
                     }
                     col_sq += stacked.rows(p, m).norm_squared();
@@ -380,15 +411,7 @@ impl Weigher {
         let rss = if p == 0 { tail } else { (&r * &w_in - &c).norm_squared() + tail };
         let rms = (rss / rows as f64).sqrt();
 
-        // Noise from the quiet samples (no axle on the bridge).
-        let quiet: Vec<usize> = (0..n)
-            .filter(|&k| {
-                vehicles
-                    .iter()
-                    .enumerate()
-                    .all(|(j, v)| (0..v.axles()).all(|i| !(0.0..=length).contains(&x_of(j, i, k))))
-            })
-            .collect();
+        // Noise from the quiet samples.
         let sigma2 = match self.settings.noise_std_microstrain {
             Some(s) => Some(s * s),
             None if quiet.len() * signals.len() >= self.settings.min_quiet_samples.max(2)
@@ -447,11 +470,11 @@ impl Weigher {
             }
             // Crossing of the lane's response range.
             let (lo, hi) = responses.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |acc, r| {
-                let (s, e) = self.ils.support(&r[lane_of(j)]);
+                let (s, e) = self.ils.support(&r[lane_of[j]]);
                 (acc.0.min(s), acc.1.max(e))
             });
             for (i, off) in v.axle_offsets_m.iter().enumerate() {
-                let (s_in, s_out) = match direction(j) {
+                let (s_in, s_out) = match direction[j] {
                     Direction::Positive => (lo + off, hi + off),
                     Direction::Negative => (length - hi + off, length - lo + off),
                 };

@@ -324,7 +324,7 @@ fn a_long_window_of_many_vehicles_solves_as_the_dense_least_squares() {
     let cond = sv.max() / sv.min();
     assert!(rel(r[0].condition_number, cond) < 1e-6, "{} vs {cond}", r[0].condition_number);
     // And it is the truth's neighbourhood (0.5 µε of noise on 23 s of four channels).
-    for ((g, _), (_, w)) in r.iter().map(|v| (v.gvw_kn, ())).zip(&trucks) {
-        assert!(rel(g, w.iter().sum()) < 0.01, "gvw {g}");
+    for (v, (_, w)) in r.iter().zip(&trucks) {
+        assert!(rel(v.gvw_kn, w.iter().sum()) < 0.01, "gvw {}", v.gvw_kn);
     }
 }
