@@ -23,7 +23,13 @@ fn main() {
     let site = site(beam, &[8.0, 10.0, 12.0, 14.0]);
     let id = Identifier::new(&site).unwrap();
     for v in [10.0, 20.0, 30.0] {
-        let p = vec![Passage { truck: Truck::five_axle(), lane: 0, speed: v, t_enter: 0.5 }];
+        let p = vec![Passage {
+            truck: Truck::five_axle(),
+            lane: 0,
+            speed: v,
+            t_enter: 0.5,
+            accel: 0.0,
+        }];
         let d = duration(beam, &p).max(4.0);
         let data = generate(beam, &site, &p, Dynamics::rough(0.05, 1), d);
         let w = Window::raw(512.0, &data);
@@ -57,8 +63,8 @@ fn bench_dir(dir: &str, runs: usize) {
     let us = t.elapsed().as_secs_f64() * 1e6 / runs as f64;
     for r in &out {
         println!(
-            "{dir}: {us:.0} µs per identify; lane {} speed {:.4}, spacings {:?}",
-            r.lane, r.speed_mps, r.spacings_m
+            "{dir}: {us:.0} µs per identify; lane {} speed {:.4}, acceleration {:.3}, spacings {:?}",
+            r.lane, r.speed_mps, r.accel_mps2, r.spacings_m
         );
     }
 }

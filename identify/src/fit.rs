@@ -2,11 +2,13 @@
 //!
 //! Model of fit signal j (one row of a [`crate::chain::FitBasis`]) at window time t:
 //!
-//! y_j(t) = Σ_k Σ_i Σ_p α_{k,i,p} · R_j(s_ref + v_k·(t − τ_{k,i})) · ((t − τ_{k,i})/T_c)^p
+//! y_j(t) = Σ_k Σ_i Σ_p α_{k,i,p} · R_j(s_ref + d_{k,i}(t − τ_{k,i})) · ((t − τ_{k,i})/T_c)^p
 //!          + Σ_q β_{j,q} · P_q(t) + noise,
 //!
-//! for vehicles k with speed v_k (m/s) and axles i passing the reference position s_ref at
-//! τ_{k,i} (s); R_j is the signal's response to a unit axle (piecewise linear, exact for
+//! for vehicles k with speed v_k (m/s) at a reference time t_ref,k and acceleration a_k (m/s²;
+//! 0 unless fitted), whose axles i pass the reference position s_ref at τ_{k,i} (s) and have
+//! travelled d_{k,i}(dt) = v_{k,i}·dt + a_k/2·dt² dt seconds later, v_{k,i} = v_k + a_k·(τ_{k,i}
+//! − t_ref,k) ([`crate::motion`]; v·dt at constant speed); R_j is the signal's response to a unit axle (piecewise linear, exact for
 //! isolated signals), p = 0..=load order models a slowly varying axle load (shared by every
 //! signal of the chain, as the load is), P_q are per-signal baseline polynomials. When a
 //! low-pass is given the model columns are filtered as the data were.
@@ -25,35 +27,59 @@ use std::borrow::Cow;
 use nalgebra::{DMatrix, DVector};
 
 use crate::lowpass::Lowpass;
+use crate::motion::AxleMotion;
 use crate::pwl::Pwl;
 use crate::sparse::SparseCol;
 
-/// One vehicle of a fit: speed and passage times at s_ref.
+/// One vehicle of a fit: speed, acceleration and passage times at s_ref.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleModel {
-    /// Speed (m/s).
+    /// Speed at `t_ref` (m/s).
     pub v: f64,
     /// Window time each axle passes s_ref (s), increasing.
     pub taus: Vec<f64>,
-    /// Whether (v, τ) are fitted.
+    /// Whether (v, a, τ) are fitted (those of them marked free below, and the τ).
     pub free: bool,
     /// Whether v is fitted when the vehicle is free (false: only the τ are).
     pub speed_free: bool,
+    /// Constant acceleration (m/s²; 0: constant speed).
+    pub a: f64,
+    /// Window time at which the vehicle's speed is `v` (s); irrelevant at a = 0.
+    pub t_ref: f64,
+    /// Whether a is fitted when the vehicle is free.
+    pub accel_free: bool,
 }
 
 impl VehicleModel {
-    /// A free vehicle (speed and times fitted).
+    /// A free vehicle at constant speed (speed and times fitted).
     pub fn free(v: f64, taus: Vec<f64>) -> Self {
-        VehicleModel { v, taus, free: true, speed_free: true }
+        VehicleModel {
+            v,
+            taus,
+            free: true,
+            speed_free: true,
+            a: 0.0,
+            t_ref: 0.0,
+            accel_free: false,
+        }
     }
 
-    /// A fixed vehicle (only its amplitudes are fitted).
+    /// A fixed vehicle at constant speed (only its amplitudes are fitted).
     pub fn fixed(v: f64, taus: Vec<f64>) -> Self {
-        VehicleModel { v, taus, free: false, speed_free: false }
+        VehicleModel { free: false, speed_free: false, ..Self::free(v, taus) }
+    }
+
+    /// The travel of axle `i` ([`AxleMotion`]).
+    pub fn axle_motion(&self, i: usize) -> AxleMotion {
+        AxleMotion::new(self.v, self.a, self.taus[i], self.t_ref)
     }
 
     fn n_theta(&self) -> usize {
-        if self.free { usize::from(self.speed_free) + self.taus.len() } else { 0 }
+        if self.free {
+            usize::from(self.speed_free) + usize::from(self.accel_free) + self.taus.len()
+        } else {
+            0
+        }
     }
 }
 
@@ -92,6 +118,8 @@ pub struct Problem<'a> {
     pub baseline_terms: usize,
     /// Speed bounds (m/s).
     pub v_bounds: (f64, f64),
+    /// Largest |acceleration| a fit may reach (m/s²).
+    pub a_max: f64,
     /// Most LM iterations.
     pub max_iterations: usize,
     /// Levenberg–Marquardt stops when an accepted step lowers the RSS by less than this
@@ -110,6 +138,8 @@ pub struct FitResult {
     pub amplitude_se: Vec<Vec<f64>>,
     /// Standard error of each free vehicle's speed (m/s; 0 for fixed ones).
     pub v_se: Vec<f64>,
+    /// Standard error of each vehicle's acceleration (m/s²; 0 where it is not fitted).
+    pub a_se: Vec<f64>,
     /// Standard error of each passage time (s; 0 for fixed vehicles).
     pub tau_se: Vec<Vec<f64>>,
     /// Residual sum of squares (of the rows).
@@ -183,38 +213,55 @@ struct Columns {
     dtau: Vec<SparseCol>,
     /// The same columns' ∂/∂v (empty without derivatives).
     dv: Vec<SparseCol>,
+    /// The same columns' ∂/∂a (empty without derivatives or when a is not fitted).
+    da: Vec<SparseCol>,
+}
+
+/// Which derivative columns an axle's columns carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Derivs {
+    None,
+    /// ∂/∂τ and ∂/∂v.
+    TauSpeed,
+    /// ∂/∂τ, ∂/∂v and ∂/∂a.
+    All,
+}
+
+/// The runs of one signal's columns to fill, each indexed by column − first column.
+struct Runs<'c> {
+    cols: Vec<&'c mut [f64]>,
+    dtau: Vec<&'c mut [f64]>,
+    dv: Vec<&'c mut [f64]>,
+    da: Vec<&'c mut [f64]>,
 }
 
 impl Columns {
-    /// `nc` empty columns, with derivative columns when `derivs`.
-    fn new(nc: usize, derivs: bool) -> Self {
-        let nd = if derivs { nc } else { 0 };
+    /// `nc` empty columns, with the derivative columns `derivs`.
+    fn new(nc: usize, derivs: Derivs) -> Self {
+        let nd = if derivs == Derivs::None { 0 } else { nc };
+        let na = if derivs == Derivs::All { nc } else { 0 };
         Columns {
             cols: vec![SparseCol::new(); nc],
             dtau: vec![SparseCol::new(); nd],
             dv: vec![SparseCol::new(); nd],
+            da: vec![SparseCol::new(); na],
         }
     }
 
     /// Appends a run of `len` rows from `row` to columns `cs` (and their derivatives) and
-    /// returns the new runs to fill: values, ∂/∂τ, ∂/∂v (the last two empty without
-    /// derivatives), each indexed by c − cs.start.
-    #[allow(clippy::type_complexity)]
-    fn push_runs(
-        &mut self,
-        cs: std::ops::Range<usize>,
-        row: usize,
-        len: usize,
-    ) -> (Vec<&mut [f64]>, Vec<&mut [f64]>, Vec<&mut [f64]>) {
+    /// returns the new runs to fill (the derivatives' empty where the columns have none).
+    fn push_runs(&mut self, cs: std::ops::Range<usize>, row: usize, len: usize) -> Runs<'_> {
         fn run(v: &mut [SparseCol], row: usize, len: usize) -> Vec<&mut [f64]> {
             v.iter_mut().map(|c| c.push_run(row, len)).collect()
         }
         let ds = if self.dtau.is_empty() { 0..0 } else { cs.clone() };
-        (
-            run(&mut self.cols[cs], row, len),
-            run(&mut self.dtau[ds.clone()], row, len),
-            run(&mut self.dv[ds], row, len),
-        )
+        let das = if self.da.is_empty() { 0..0 } else { cs.clone() };
+        Runs {
+            cols: run(&mut self.cols[cs], row, len),
+            dtau: run(&mut self.dtau[ds.clone()], row, len),
+            dv: run(&mut self.dv[ds], row, len),
+            da: run(&mut self.da[das], row, len),
+        }
     }
 }
 
@@ -251,9 +298,10 @@ struct Eval<'f> {
     rss: f64,
     /// For each vehicle, each axle: (first column index, passage time τ).
     axle_cols: Vec<Vec<(usize, f64)>>,
-    /// ∂/∂τ and ∂/∂v of the columns of each axle of the free vehicles, vehicle by vehicle:
-    /// computed with the columns (the same sweep), for the Jacobian at this point.
-    derivs: Vec<(Vec<SparseCol>, Vec<SparseCol>)>,
+    /// ∂/∂τ, ∂/∂v and ∂/∂a (empty unless a is fitted) of the columns of each axle of the free
+    /// vehicles, vehicle by vehicle: computed with the columns (the same sweep), for the
+    /// Jacobian at this point.
+    derivs: Vec<[Vec<SparseCol>; 3]>,
 }
 
 impl Eval<'_> {
@@ -313,40 +361,46 @@ impl Problem<'_> {
         w
     }
 
-    /// The model columns of one axle and, with `derivs`, their derivatives in τ and v (empty
-    /// otherwise: only the Jacobian needs them).
-    fn axle_columns(&self, v: f64, tau: f64, derivs: bool) -> Columns {
+    /// Rows `[ia, ib)` of window samples (or blocks of `block`) that a response with support
+    /// `(a, b)` (travel positions, m) reaches for an axle moving as `m` past s_ref at `tau`.
+    fn reach(&self, m: &AxleMotion, tau: f64, (a, b): (f64, f64)) -> (f64, f64) {
+        (tau + m.time_to(a - self.s_ref), tau + m.time_to(b - self.s_ref))
+    }
+
+    /// The model columns of one axle (of a vehicle moving as `m`, passing s_ref at `tau`) and
+    /// their derivatives `derivs` (only the Jacobian needs them).
+    fn axle_columns(&self, m: &AxleMotion, tau: f64, derivs: Derivs) -> Columns {
         if self.block > 1 {
-            return self.axle_block_columns(v, tau, derivs);
+            return self.axle_block_columns(m, tau, derivs);
         }
         let t_len = self.len();
         let np = self.load_order + 1;
         let nt = self.terms();
+        let with_d = derivs != Derivs::None;
+        let with_a = derivs == Derivs::All;
         let mut out = Columns::new(self.per_axle(), derivs);
         for (g, group) in self.groups.iter().enumerate() {
             for (j, r) in group.iter().enumerate() {
-                let (a, b) = r.support();
-                let ta = tau + (a - self.s_ref) / v;
-                let tb = tau + (b - self.s_ref) / v;
+                let (ta, tb) = self.reach(m, tau, r.support());
                 let ia = (((ta - self.t0) * self.fs).floor().max(0.0)) as usize;
                 let ib = ((((tb - self.t0) * self.fs).ceil() + 1.0).max(0.0) as usize).min(t_len);
                 if ia >= ib {
                     continue;
                 }
-                let (mut cols, mut dtau, mut dv) =
-                    out.push_runs(g * nt..(g + 1) * nt, j * t_len + ia, ib - ia);
+                let mut runs = out.push_runs(g * nt..(g + 1) * nt, j * t_len + ia, ib - ia);
                 let mut hint = 0;
                 for idx in ia..ib {
                     let t = self.t0 + idx as f64 / self.fs;
                     let dt = t - tau;
-                    let (val, slope) = r.eval_sweep(self.s_ref + v * dt, &mut hint);
+                    let (d, [d_tau, d_v, d_a]) = m.travel_with_derivatives(dt);
+                    let (val, slope) = r.eval_sweep(self.s_ref + d, &mut hint);
                     if val == 0.0 && slope == 0.0 {
                         continue;
                     }
                     let i = idx - ia;
                     if let Some((nseg, (sa, sb))) = self.spline {
                         let scale = nseg as f64 / (sb - sa);
-                        let u = (self.s_ref + v * dt - sa) * scale;
+                        let u = (self.s_ref + d - sa) * scale;
                         for k in 0..nt {
                             let (b, db) = cubic_bspline(u - k as f64 + 3.0);
                             if b == 0.0 && db == 0.0 {
@@ -354,10 +408,13 @@ impl Problem<'_> {
                             }
                             let gval = val * b;
                             let gder = slope * b + val * db * scale; // d/ds
-                            cols[k][i] = gval;
-                            if derivs {
-                                dtau[k][i] = -gder * v;
-                                dv[k][i] = gder * dt;
+                            runs.cols[k][i] = gval;
+                            if with_d {
+                                runs.dtau[k][i] = gder * d_tau;
+                                runs.dv[k][i] = gder * d_v;
+                            }
+                            if with_a {
+                                runs.da[k][i] = gder * d_a;
                             }
                         }
                         continue;
@@ -366,10 +423,13 @@ impl Problem<'_> {
                     let mut up = 1.0; // u^p
                     let mut upm1 = 0.0; // u^(p-1)
                     for p in 0..np {
-                        cols[p][i] = val * up;
-                        if derivs {
-                            dtau[p][i] = -slope * v * up - val * p as f64 * upm1 / self.t_c;
-                            dv[p][i] = slope * dt * up;
+                        runs.cols[p][i] = val * up;
+                        if with_d {
+                            runs.dtau[p][i] = slope * d_tau * up - val * p as f64 * upm1 / self.t_c;
+                            runs.dv[p][i] = slope * d_v * up;
+                        }
+                        if with_a {
+                            runs.da[p][i] = slope * d_a * up;
                         }
                         upm1 = up;
                         up *= u;
@@ -378,7 +438,8 @@ impl Problem<'_> {
             }
         }
         if let Some(lp) = self.lowpass {
-            for c in out.cols.iter_mut().chain(out.dtau.iter_mut()).chain(out.dv.iter_mut()) {
+            for c in out.cols.iter_mut().chain(&mut out.dtau).chain(&mut out.dv).chain(&mut out.da)
+            {
                 filter_runs(lp, c, t_len);
             }
         }
@@ -386,48 +447,63 @@ impl Problem<'_> {
     }
 
     /// [`Self::axle_columns`] for rows that are block means: with F the antiderivative of R in
-    /// s and block edges t_b, t_{b+1} (Δ = t_{b+1} − t_b, s_x = s_ref + v(t_x − τ)),
-    /// A = (F(s_{b+1}) − F(s_b)) / (vΔ), ∂A/∂τ = (R(s_b) − R(s_{b+1})) / Δ,
-    /// ∂A/∂v = −A/v + (R(s_{b+1})(t_{b+1} − τ) − R(s_b)(t_b − τ)) / (vΔ).
-    /// (The mean of D samples of a linear piece equals its mean over the D sample periods
-    /// centred on them, so the edges sit half a sample before each block's first sample.)
-    fn axle_block_columns(&self, v: f64, tau: f64, derivs: bool) -> Columns {
+    /// s, block edges t_b, t_{b+1} and the travel positions s_x = s_ref + d(t_x − τ) there,
+    /// A = (F(s_{b+1}) − F(s_b)) / (s_{b+1} − s_b) and, for each parameter θ,
+    /// ∂A/∂θ = (R(s_{b+1})·∂s_{b+1}/∂θ − R(s_b)·∂s_b/∂θ − A·(∂s_{b+1}/∂θ − ∂s_b/∂θ))
+    /// / (s_{b+1} − s_b). At constant speed s_{b+1} − s_b = vΔ and A is the exact mean over
+    /// the block; with an acceleration it is the mean over the block's travel, which differs
+    /// from the time mean by the relative change of speed within a block (a·Δ/v, ~1e-3 at
+    /// 1.5 m/s², Δ = 16 ms, 20 m/s). (The mean of D samples of a linear piece equals its mean
+    /// over the D sample periods centred on them, so the edges sit half a sample before each
+    /// block's first sample.) A block over which the vehicle stands still reads R there.
+    fn axle_block_columns(&self, m: &AxleMotion, tau: f64, derivs: Derivs) -> Columns {
         let t_len = self.len();
         let mut out = Columns::new(self.per_axle(), derivs);
+        let with_d = derivs != Derivs::None;
+        let with_a = derivs == Derivs::All;
         let d = self.block as f64;
-        let delta = d / self.fs;
-        let (inv_delta, inv_v, inv_vd) = (1.0 / delta, 1.0 / v, 1.0 / (v * delta));
         let edge = |b: usize| self.t0 + (b as f64 * d - 0.5) / self.fs;
         for (g, group) in self.groups.iter().enumerate() {
             let c = g * self.terms();
             for (j, r) in group.iter().enumerate() {
-                let (a, b) = r.support();
-                let ta = tau + (a - self.s_ref) / v;
-                let tb = tau + (b - self.s_ref) / v;
+                let (ta, tb) = self.reach(m, tau, r.support());
                 let ia = (((ta - self.t0) * self.fs + 0.5) / d).floor().max(0.0) as usize;
                 let ib =
                     ((((tb - self.t0) * self.fs + 0.5) / d).ceil().max(0.0) as usize).min(t_len);
                 if ia >= ib {
                     continue;
                 }
-                let (mut cols, mut dtau, mut dv) = out.push_runs(c..c + 1, j * t_len + ia, ib - ia);
+                let mut runs = out.push_runs(c..c + 1, j * t_len + ia, ib - ia);
                 let mut hint = 0;
-                let mut t_prev = edge(ia);
-                let (mut f_prev, mut r_prev) =
-                    r.integral_sweep(self.s_ref + v * (t_prev - tau), &mut hint);
+                let at = |t: f64, hint: &mut usize| {
+                    let (x, ds) = m.travel_with_derivatives(t - tau);
+                    let (f, r) = r.integral_sweep(self.s_ref + x, hint);
+                    (x, ds, f, r)
+                };
+                let mut prev = at(edge(ia), &mut hint);
                 for idx in ia..ib {
-                    let t_next = edge(idx + 1);
-                    let (f_next, r_next) =
-                        r.integral_sweep(self.s_ref + v * (t_next - tau), &mut hint);
+                    let next = at(edge(idx + 1), &mut hint);
+                    let (x0, ds0, f0, r0) = prev;
+                    let (x1, ds1, f1, r1) = next;
                     let i = idx - ia;
-                    let val = (f_next - f_prev) * inv_vd;
-                    cols[0][i] = val;
-                    if derivs {
-                        dtau[0][i] = (r_prev - r_next) * inv_delta;
-                        dv[0][i] = -val * inv_v
-                            + (r_next * (t_next - tau) - r_prev * (t_prev - tau)) * inv_vd;
+                    let span = x1 - x0;
+                    if span.abs() <= 1e-12 * (x0.abs() + x1.abs()).max(1e-9) {
+                        runs.cols[0][i] = r0;
+                        prev = next;
+                        continue;
                     }
-                    (t_prev, f_prev, r_prev) = (t_next, f_next, r_next);
+                    let val = (f1 - f0) / span;
+                    runs.cols[0][i] = val;
+                    let der =
+                        |k: usize| (r1 * ds1[k] - r0 * ds0[k] - val * (ds1[k] - ds0[k])) / span;
+                    if with_d {
+                        runs.dtau[0][i] = der(0);
+                        runs.dv[0][i] = der(1);
+                    }
+                    if with_a {
+                        runs.da[0][i] = der(2);
+                    }
+                    prev = next;
                 }
             }
         }
@@ -454,9 +530,10 @@ impl Problem<'_> {
             .iter()
             .map(|veh| {
                 (!veh.free).then(|| {
-                    veh.taus
-                        .iter()
-                        .flat_map(|&tau| self.axle_columns(veh.v, tau, false).cols)
+                    (0..veh.taus.len())
+                        .flat_map(|i| {
+                            self.axle_columns(&veh.axle_motion(i), veh.taus[i], Derivs::None).cols
+                        })
                         .collect()
                 })
             })
@@ -488,6 +565,16 @@ impl Problem<'_> {
         if m == 0 || m >= n {
             return None;
         }
+        // A vehicle whose acceleration would stop an axle before or at its own passage has
+        // left the model's domain.
+        let v_min = self.v_bounds.0;
+        if vehicles.iter().any(|veh| {
+            veh.a != 0.0
+                && (0..veh.taus.len())
+                    .any(|i| veh.axle_motion(i).v.is_nan() || veh.axle_motion(i).v < v_min)
+        }) {
+            return None;
+        }
         let mut columns: Vec<Cow<'f, SparseCol>> = Vec::with_capacity(m);
         // Index of each static column (held or baseline) among `fixed`'s static columns.
         let mut src: Vec<Option<usize>> = Vec::with_capacity(m);
@@ -510,11 +597,16 @@ impl Problem<'_> {
                         src.extend((s0..s0 + pa).map(Some));
                     }
                     None => {
-                        let c = self.axle_columns(veh.v, tau, veh.free);
+                        let want = match (veh.free, veh.accel_free) {
+                            (false, _) => Derivs::None,
+                            (true, false) => Derivs::TauSpeed,
+                            (true, true) => Derivs::All,
+                        };
+                        let c = self.axle_columns(&veh.axle_motion(i), tau, want);
                         src.extend(std::iter::repeat_n(None, c.cols.len()));
                         columns.extend(c.cols.into_iter().map(Cow::Owned));
                         if veh.free {
-                            derivs.push((c.dtau, c.dv));
+                            derivs.push([c.dtau, c.dv, c.da]);
                         }
                     }
                 }
@@ -625,13 +717,18 @@ impl Problem<'_> {
             }
             let kv = veh.speed_free.then_some(k);
             k += usize::from(veh.speed_free);
+            let ka = veh.accel_free.then_some(k);
+            k += usize::from(veh.accel_free);
             for &(first, _) in per {
-                let Some((dtau, dv)) = derivs.next() else { break };
+                let Some([dtau, dv, da]) = derivs.next() else { break };
                 let ds = d.as_mut_slice();
                 for p in 0..np {
                     let a = ev.alpha[first + p];
                     if let Some(kv) = kv {
                         dv[p].axpy_into(a, &mut ds[kv * n..(kv + 1) * n]);
+                    }
+                    if let (Some(ka), Some(dap)) = (ka, da.get(p)) {
+                        dap.axpy_into(a, &mut ds[ka * n..(ka + 1) * n]);
                     }
                     dtau[p].axpy_into(a, &mut ds[k * n..(k + 1) * n]);
                 }
@@ -664,6 +761,10 @@ impl Problem<'_> {
         for veh in out.iter_mut().filter(|v| v.free) {
             if veh.speed_free {
                 veh.v = (veh.v + step[k]).clamp(self.v_bounds.0, self.v_bounds.1);
+                k += 1;
+            }
+            if veh.accel_free {
+                veh.a = (veh.a + step[k]).clamp(-self.a_max, self.a_max);
                 k += 1;
             }
             for t in veh.taus.iter_mut() {
@@ -730,6 +831,7 @@ impl Problem<'_> {
         let mut amplitudes = Vec::new();
         let mut amplitude_se = Vec::new();
         let mut v_se = Vec::new();
+        let mut a_se = Vec::new();
         let mut tau_se = Vec::new();
         let mut k = 0;
         let rinv = ev.rinv()?;
@@ -759,11 +861,14 @@ impl Problem<'_> {
                     cov_t.as_ref().map_or(f64::INFINITY, |c| (sigma2 * c[(i, i)].max(0.0)).sqrt())
                 };
                 let sv = usize::from(veh.speed_free);
+                let sa = usize::from(veh.accel_free);
                 v_se.push(if veh.speed_free { se(k) } else { 0.0 });
-                tau_se.push((0..veh.taus.len()).map(|i| se(k + sv + i)).collect());
+                a_se.push(if veh.accel_free { se(k + sv) } else { 0.0 });
+                tau_se.push((0..veh.taus.len()).map(|i| se(k + sv + sa + i)).collect());
                 k += veh.n_theta();
             } else {
                 v_se.push(0.0);
+                a_se.push(0.0);
                 tau_se.push(vec![0.0; veh.taus.len()]);
             }
         }
@@ -778,6 +883,7 @@ impl Problem<'_> {
             amplitudes,
             amplitude_se,
             v_se,
+            a_se,
             tau_se,
             rss: ev.rss,
             n,
@@ -893,6 +999,7 @@ mod tests {
             amplitudes: Vec::new(),
             amplitude_se: Vec::new(),
             v_se: Vec::new(),
+            a_se: Vec::new(),
             tau_se: Vec::new(),
             rss,
             n,
@@ -902,6 +1009,62 @@ mod tests {
             t0: 0.0,
             row_rate_hz: 100.0,
             block: 4,
+        }
+    }
+
+    /// Every column derivative (∂/∂τ, ∂/∂v, ∂/∂a) of an accelerating axle against central
+    /// differences of the columns themselves, on samples and on block means.
+    #[test]
+    fn axle_column_derivatives_match_central_differences_with_an_acceleration() {
+        let r =
+            Pwl::new(vec![8.0, 9.1, 10.0, 11.3, 12.0], vec![0.0, 0.7, 1.0, 0.4, 0.0]).expect("pwl");
+        let groups = vec![vec![r]];
+        let (fs, n) = (512.0, 512);
+        for block in [1, 8] {
+            let signals = vec![vec![0.0; n / block]];
+            let rows = n / block;
+            let p = Problem {
+                fs,
+                t0: 0.0,
+                block,
+                signals: &signals,
+                groups: &groups,
+                n_nuisance: 0,
+                lowpass: None,
+                s_ref: 10.0,
+                load_order: 0,
+                spline: None,
+                t_c: 1.0,
+                baseline_terms: 1,
+                v_bounds: (1.0, 50.0),
+                a_max: 4.0,
+                max_iterations: 1,
+                rel_tolerance: 1e-6,
+            };
+            let t_ref = 0.3;
+            let col = |v: f64, a: f64, tau: f64, d: usize| {
+                let c = p.axle_columns(&AxleMotion::new(v, a, tau, t_ref), tau, Derivs::All);
+                [&c.cols, &c.dtau, &c.dv, &c.da][d][0].to_dense(rows)
+            };
+            let (v, a, tau) = (18.0, -1.2, 0.4123);
+            let h = 1e-6;
+            let numeric = [
+                (col(v, a, tau + h, 0), col(v, a, tau - h, 0)),
+                (col(v + h, a, tau, 0), col(v - h, a, tau, 0)),
+                (col(v, a + h, tau, 0), col(v, a - h, tau, 0)),
+            ];
+            for (k, (up, down)) in numeric.iter().enumerate() {
+                let analytic = col(v, a, tau, k + 1);
+                let top = analytic.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+                assert!(top > 0.0, "block {block}, parameter {k}: empty derivative");
+                for (i, an) in analytic.iter().enumerate() {
+                    let nu = (up[i] - down[i]) / (2.0 * h);
+                    assert!(
+                        (an - nu).abs() <= 1e-5 * top,
+                        "block {block}, parameter {k}, row {i}: {an} vs {nu}"
+                    );
+                }
+            }
         }
     }
 

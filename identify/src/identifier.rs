@@ -25,6 +25,10 @@
 //!    its Eq. 17 place.
 //!    With `IsolatedThenGlobal`, the speed and times are then refined on the chain's global
 //!    strains against the 1-D beam's influence lines.
+//! 5. **Acceleration** (`fit_acceleration`): the vehicle fitted once more with a constant
+//!    acceleration free ([`crate::motion`]), kept when it stands `accel_min_z` standard errors
+//!    (over the residual's effective rows) from 0; the record then gives the speed at the
+//!    lane's entrance and spacings along the trajectory.
 //!
 //! The paper's estimators (`PeakTimes`, `CrossCorrelation`) skip steps 2 and 4 and report the
 //! detection's figures (the lane decision uses the same amplitude rule).
@@ -40,6 +44,7 @@ use crate::detect::{Detection, detect, per_axle_speed};
 use crate::echo;
 use crate::fit::{FitResult, Problem, VehicleModel};
 use crate::lowpass::Lowpass;
+use crate::motion::AxleMotion;
 use crate::vehicle::{Quality, VehicleAxles};
 use crate::window::Window;
 
@@ -238,6 +243,9 @@ impl Identifier {
                     let mut f = f.clone();
                     if let Some(g) = self.refine_global(lv.chain, &runs[lv.chain], &f, interferers)
                     {
+                        f = g;
+                    }
+                    if let Some(g) = self.refine_accel(lv.chain, &runs[lv.chain], &f, interferers) {
                         f = g;
                     }
                     if let Some(v) = self.record_from_fit(lv, &runs[lv.chain], &f, groups) {
@@ -675,6 +683,7 @@ impl Identifier {
             t_c: (ctx.chain.extent().1 - ctx.chain.extent().0) / (2.0 * v_filter),
             baseline_terms,
             v_bounds: (s.min_speed_mps, s.max_speed_mps),
+            a_max: s.max_accel_mps2,
             max_iterations: s.fit_max_iterations,
             rel_tolerance: s.fit_rel_tolerance,
         };
@@ -928,13 +937,51 @@ impl Identifier {
         if (v1 - v0).abs() > 0.05 * v0 {
             return None;
         }
-        let own =
-            VehicleModel { v: v1, taus: f.vehicles[0].taus.clone(), free: true, speed_free: false };
+        let own = VehicleModel { v: v1, free: true, speed_free: false, ..f.vehicles[0].clone() };
         let mut all = vec![own];
         all.extend(interferers.iter().cloned());
         let mut h = self.fit_iso(ci, run, &all, v1)?;
         h.v_se[0] = g.v_se[0];
         Some(h)
+    }
+
+    /// The final fit with the vehicle's acceleration free (`identify.fit_acceleration`): its
+    /// speed at the first axle's passage of s_ref, its acceleration and every passage time
+    /// fitted together from constant-speed fit `f`, the interferers as in `f`. `None` (keep
+    /// `f`) for a vehicle of one position (its acceleration shows only over the chain's
+    /// length), when the fit fails, ends at a speed or acceleration bound, or its
+    /// acceleration is within `identify.accel_min_z` standard errors of 0.
+    fn refine_accel(
+        &self,
+        ci: usize,
+        run: &ChainRun,
+        f: &FitResult,
+        interferers: &[VehicleModel],
+    ) -> Option<FitResult> {
+        let s = &self.settings;
+        let own = &f.vehicles[0];
+        if !s.fit_acceleration || own.taus.len() < 2 {
+            return None;
+        }
+        let t_ref = own.taus[0];
+        let start = VehicleModel {
+            free: true,
+            speed_free: true,
+            accel_free: true,
+            a: 0.0,
+            t_ref,
+            ..own.clone()
+        };
+        let mut all = vec![start];
+        all.extend(interferers.iter().cloned());
+        let g = self.fit_iso(ci, run, &all, own.v)?;
+        // The standard error over the residual's effective rows: a misfit that is smooth in
+        // time (bounce, roughness) is not credited as independent samples.
+        let inflate = (g.n as f64 / g.effective_rows().max(1.0)).sqrt();
+        let (veh, a_se) = (&g.vehicles[0], g.a_se[0] * inflate);
+        let at_bound = s.at_speed_bound(veh.v) || veh.a.abs() >= s.max_accel_mps2 * (1.0 - 1e-6);
+        let significant = veh.a.abs() >= s.accel_min_z * a_se && a_se.is_finite();
+        (!at_bound && significant && veh.taus.windows(2).all(|w| w[1] > w[0])).then_some(g)
     }
 
     /// Whether the fitted axles `m` of one group are each a real axle: consecutive ones at least
@@ -960,6 +1007,7 @@ impl Identifier {
         let ctx = &self.chains[lv.chain];
         let veh = &f.vehicles[0];
         let v = veh.v;
+        let motion = |tau: f64| AxleMotion::new(v, veh.a, tau, veh.t_ref);
         let s_ref = ctx.chain.s_ref();
         let amps = &f.amplitudes[0];
         // Reported positions: every fitted axle of a group whose axles are plausible
@@ -1000,11 +1048,15 @@ impl Identifier {
                 nuisance: ctx.chain.transfer_groups(std::slice::from_ref(&vb.response)),
             };
             let proj = vec![run.iso_raw[k].clone()];
-            let own = VehicleModel { v, taus: veh.taus.clone(), free: true, speed_free: false };
+            let own =
+                VehicleModel { free: true, speed_free: false, accel_free: false, ..veh.clone() };
             let times = self
                 .fit_signals(ctx, &basis, &proj, std::slice::from_ref(&own), v, 1, None, None)
                 .map(|g| {
-                    combine(&g.vehicles[0].taus).iter().map(|t| t + (vb.s_o - s_ref) / v).collect()
+                    combine(&g.vehicles[0].taus)
+                        .iter()
+                        .map(|&t| t + motion(t).time_to(vb.s_o - s_ref))
+                        .collect()
                 })
                 .unwrap_or_else(|| vec![f64::NAN; taus.len()]);
             vssb_times.push(times);
@@ -1023,7 +1075,7 @@ impl Identifier {
         Some(self.record(
             lv,
             run,
-            v,
+            (v, veh.a, veh.t_ref),
             &taus,
             (&in_group, groups),
             &pos_amps,
@@ -1035,12 +1087,14 @@ impl Identifier {
         ))
     }
 
+    /// The record of one vehicle moving at speed v at t_ref with acceleration a (`(v, a,
+    /// t_ref)`; a = 0: constant speed v) whose reported positions pass s_ref at `taus`.
     #[allow(clippy::too_many_arguments)]
     fn record(
         &self,
         lv: &LaneVehicle,
         run: &ChainRun,
-        v: f64,
+        (v, a, t_ref): (f64, f64, f64),
         taus: &[f64],
         (in_group, groups): (&[bool], Vec<Vec<usize>>),
         amps: &[f64],
@@ -1053,28 +1107,42 @@ impl Identifier {
         let ctx = &self.chains[lv.chain];
         let s_ref = ctx.chain.s_ref();
         let n = taus.len();
+        // The vehicle's travel from window time t1 to t2 (m), and its axle passing s_ref at t.
+        let travel = |t1: f64, t2: f64| AxleMotion::new(v, a, t1, t_ref).travel(t2 - t1);
+        let motion = |t: f64| AxleMotion::new(v, a, t, t_ref);
         let passage: Vec<Vec<f64>> = taus
             .iter()
-            .map(|t| ctx.chain.vssbs.iter().map(|vb| t + (vb.s_o - s_ref) / v).collect())
+            .map(|&t| {
+                ctx.chain.vssbs.iter().map(|vb| t + motion(t).time_to(vb.s_o - s_ref)).collect()
+            })
             .collect();
-        let offsets: Vec<f64> = taus.iter().map(|t| (t - taus[0]) * v).collect();
+        let offsets: Vec<f64> = taus.iter().map(|&t| travel(taus[0], t)).collect();
         let spacings: Vec<f64> = offsets.windows(2).map(|w| w[1] - w[0]).collect();
+        // The first position at the lane's entrance: its time, and the speed then.
+        let first = motion(taus[0]);
+        let back = first.time_to(-s_ref);
+        let back = if back.is_finite() { back } else { -s_ref / first.v };
+        let (t0_s, entry_speed) = (taus[0] + back, first.speed(back).max(f64::MIN_POSITIVE));
         // VSSB agreement.
         let (mut sv, mut nv, mut ss, mut ns) = (0.0, 0usize, 0.0, 0usize);
         for i in 0..n {
             let times: Vec<f64> =
                 vssb_times.iter().map(|vt| vt.get(i).copied().unwrap_or(f64::NAN)).collect();
+            let m = motion(taus[i]);
             for k in 0..times.len().saturating_sub(1) {
-                let d = ctx.chain.vssbs[k + 1].s_o - ctx.chain.vssbs[k].s_o;
+                let (s0, s1) = (ctx.chain.vssbs[k].s_o, ctx.chain.vssbs[k + 1].s_o);
+                let d = s1 - s0;
                 let dt = times[k + 1] - times[k];
-                if dt.is_finite() && dt > 0.0 {
-                    sv += ((d / dt - v) / v).powi(2);
+                // The model's mean speed of this axle between the two VSSBs.
+                let v_pair = d / (m.time_to(s1 - s_ref) - m.time_to(s0 - s_ref));
+                if dt.is_finite() && dt > 0.0 && v_pair.is_finite() && v_pair > 0.0 {
+                    sv += ((d / dt - v_pair) / v_pair).powi(2);
                     nv += 1;
                 }
             }
             if i > 0 {
                 for vt in vssb_times {
-                    let sp = (vt[i] - vt[i - 1]) * v;
+                    let sp = travel(vt[i - 1], vt[i]);
                     if sp.is_finite() {
                         ss += (sp - spacings[i - 1]).powi(2);
                         ns += 1;
@@ -1095,9 +1163,9 @@ impl Identifier {
         };
         VehicleAxles {
             lane: ctx.chain.lane,
-            speed_mps: v,
-            accel_mps2: 0.0,
-            t0_s: taus[0] - s_ref / v,
+            speed_mps: entry_speed,
+            accel_mps2: a,
+            t0_s,
             axle_count: n,
             passage_times_s: passage,
             offsets_m: offsets,
@@ -1176,7 +1244,7 @@ impl Identifier {
         Some(self.record(
             lv,
             run,
-            v,
+            (v, 0.0, 0.0),
             &taus,
             (&in_group, (0..taus.len()).map(|p| vec![p]).collect()),
             &amps,

@@ -40,6 +40,7 @@ mod error;
 pub mod fit;
 pub mod identifier;
 pub mod lowpass;
+pub mod motion;
 pub mod pwl;
 mod sparse;
 mod vehicle;

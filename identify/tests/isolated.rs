@@ -34,6 +34,7 @@ fn isolated_strain_is_the_eq11_triangle_for_any_supports() {
             lane: 0,
             speed: v,
             t_enter: 0.1,
+            accel: 0.0,
         }];
         let data = generate(beam, &site, &p, Dynamics::none(), duration(beam, &p));
         let iso = chain.isolated(&data);

@@ -39,7 +39,7 @@ fn run_site(
     truck: Truck,
     v: f64,
 ) -> Vec<bwim_identify::VehicleAxles> {
-    let p = vec![Passage { truck, lane: 0, speed: v, t_enter: 0.4 }];
+    let p = vec![Passage { truck, lane: 0, speed: v, t_enter: 0.4, accel: 0.0 }];
     let d = duration(beam, &p);
     let data = generate(beam, site, &p, Dynamics::none(), d);
     let id = Identifier::new(site).expect("identifier");
@@ -134,4 +134,40 @@ fn five_axle_reads_three_positions_without_group_axles() {
 fn continuous_and_unequal_spacing_exact() {
     check(Beam::TwoSpan(15.0), &[5.0, 6.5, 8.5, 10.0, 11.0], Truck::three_axle(), 20.0);
     check(Beam::FixedFixed(20.0), &XS, Truck::two_axle(), 15.0);
+}
+
+/// A truck braking or speeding up at constant acceleration (the acceleration fit): speed at the
+/// entrance, acceleration and spacings (along the trajectory) exact on noise-free static
+/// signals sampled where the model is; with the default block means within their sampling
+/// error (the acceleration, a second-order effect of the passage times, within 5e-3 m/s²:
+/// measured 1.4e-3 at 0.5 m/s²).
+#[test]
+fn accelerating_and_braking_trucks_read_entry_speed_acceleration_and_spacings() {
+    let beam = Beam::Simple(20.0);
+    for (truck, a) in
+        [(Truck::two_axle(), 1.5), (Truck::three_axle(), -1.5), (Truck::three_axle(), 0.5)]
+    {
+        for (blocks, tol, tol_a) in [(Some(0.0), EVERY_SAMPLE, 1e-5), (None, BLOCK_MEAN, 5e-3)] {
+            let mut site = site(beam, &XS);
+            site.identify.fit_acceleration = true;
+            if let Some(b) = blocks {
+                site.identify.fit_blocks_per_base = b;
+            }
+            let v = 18.0;
+            let p =
+                vec![Passage { truck: truck.clone(), lane: 0, speed: v, t_enter: 0.4, accel: a }];
+            let data = generate(beam, &site, &p, Dynamics::none(), duration(beam, &p));
+            let id = Identifier::new(&site).expect("identifier");
+            let out = id.identify(&Window::raw(site.sample_rate_hz, &data)).expect("identify");
+            assert_eq!(out.len(), 1, "{out:#?}");
+            let r = &out[0];
+            assert_eq!(r.axle_count, truck.loads.len(), "{r:#?}");
+            assert!((r.speed_mps - v).abs() / v < tol, "a {a}: speed {} vs {v}", r.speed_mps);
+            assert!((r.accel_mps2 - a).abs() < tol_a, "accel {} vs {a}", r.accel_mps2);
+            for (s, e) in r.spacings_m.iter().zip(&truck.spacings) {
+                assert!((s - e).abs() / e < tol, "a {a}: spacings {:?}", r.spacings_m);
+            }
+            assert!((r.t0_s - 0.4).abs() < 1e-3, "t0 {}", r.t0_s);
+        }
+    }
 }

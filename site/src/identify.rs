@@ -56,6 +56,31 @@ pub struct IdentifySettings {
     pub max_axles: usize,
     /// Speed and axle-time estimator.
     pub speed_method: SpeedMethod,
+    /// Model fit: after the constant-speed fit, fit the vehicle's constant acceleration with
+    /// its speed and passage times (a vehicle braking or speeding up on the bridge; the
+    /// record's speed is then the speed at the lane's entrance and its spacings lie along the
+    /// real trajectory), kept by `accel_min_z`. Exact on noise-free static signals, but on
+    /// the default site (a chain of four gauges over 6 m, so two VSSBs 2 m apart) an axle's
+    /// own speed is read over 2 m only, and the constant-speed fit's misfit makes the axles'
+    /// speeds differ by a few % even without noise or roughness: the simulator's 3-axle truck
+    /// on a smooth road at 20 m/s reads −1.4 m/s² for true −1.5, 0 and +1.5 alike
+    /// (`identify/NOTES.md`, session 16). Default off: measured, it only costs (+10 %
+    /// identify time; `bwim eval --quick`: no record better, two worse). For chains that see
+    /// each axle over a longer base.
+    pub fit_acceleration: bool,
+    /// Largest |acceleration| the fit may reach (m/s²). Default 4 (past a truck's firm
+    /// braking, ~3 m/s²; far past the ±1.5 of traffic at a junction).
+    pub max_accel_mps2: f64,
+    /// The fitted acceleration is reported only when it is at least this many of its standard
+    /// errors from 0 (else the constant-speed fit stands); 0 reports every fitted one. The
+    /// standard error is counted over the residual's effective rows N·(1 − ρ)/(1 + ρ) (see
+    /// `group_split_effective_rows`): a smooth misfit (bounce, roughness) the acceleration
+    /// would absorb is not taken for independent samples. Default 3 (measured with
+    /// `fit_acceleration` on, `bwim eval --quick`: at 0 every fitted acceleration is reported
+    /// and on the simulator's "good" road the single trucks' speed p95 |e| rose 10.3 → 16.3 %,
+    /// the accelerating trucks' entry speed p95 14.3 → 24.1 %; at 3 two of 228 records take
+    /// an acceleration, both wrongly).
+    pub accel_min_z: f64,
     /// Signals used by the model fit.
     pub fit_signal: FitSignal,
     /// Detection low-pass cut-off in cycles per VSSB base: f_c = detect_cycles · v / l_PQ, with
@@ -208,6 +233,9 @@ impl Default for IdentifySettings {
             max_axle_spacing_m: 15.0,
             max_axles: 12,
             speed_method: SpeedMethod::default(),
+            fit_acceleration: false,
+            max_accel_mps2: 4.0,
+            accel_min_z: 3.0,
             fit_signal: FitSignal::default(),
             detect_cycles: 1.0,
             detect_min_relative_prominence: 0.08,
@@ -294,6 +322,7 @@ impl IdentifySettings {
             ("detect_cycles", self.detect_cycles),
             ("detect_noise_sigmas", self.detect_noise_sigmas),
             ("order_penalty", self.order_penalty),
+            ("max_accel_mps2", self.max_accel_mps2),
             ("group_split_penalty", self.group_split_penalty),
         ];
         for (name, v) in positive {
@@ -319,6 +348,12 @@ impl IdentifySettings {
                     format!("must lie in [0, 1), got {v}"),
                 ));
             }
+        }
+        if !(self.accel_min_z.is_finite() && self.accel_min_z >= 0.0) {
+            return Err(SiteError::invalid(
+                "identify.accel_min_z",
+                format!("must be 0 or positive, got {}", self.accel_min_z),
+            ));
         }
         if let Some(c) = self.fit_lowpass_cycles
             && !(c.is_finite() && c > 0.0)

@@ -116,6 +116,17 @@ pub struct Passage {
     pub speed: f64,
     /// Window time at which the first axle enters the bridge (s).
     pub t_enter: f64,
+    /// Constant acceleration (m/s²) from `t_enter` on (`speed` is the speed then); the truck
+    /// must not stop within the window.
+    pub accel: f64,
+}
+
+impl Passage {
+    /// Distance the first axle has travelled past the bridge's start at window time t (m).
+    pub fn travel(&self, t: f64) -> f64 {
+        let dt = t - self.t_enter;
+        self.speed * dt + 0.5 * self.accel * dt * dt
+    }
 }
 
 /// Dynamics and noise.
@@ -256,7 +267,7 @@ pub fn generate(
                 let mut stat = 0.0;
                 let mut dynv = 0.0;
                 for (k, (load, off)) in p.truck.loads.iter().zip(&offs).enumerate() {
-                    let a = p.speed * (t - p.t_enter) - off;
+                    let a = p.travel(t) - off;
                     let il = beam.il(ch.x_m, a);
                     if il == 0.0 {
                         continue;
@@ -301,7 +312,16 @@ pub fn generate(
 pub fn duration(beam: Beam, passages: &[Passage]) -> f64 {
     passages
         .iter()
-        .map(|p| p.t_enter + (beam.length() + p.truck.length()) / p.speed + 0.5)
+        .map(|p| {
+            let d = beam.length() + p.truck.length();
+            // Time to travel d at constant acceleration (the slower root of the travel).
+            let t = if p.accel == 0.0 {
+                d / p.speed
+            } else {
+                2.0 * d / (p.speed + (p.speed * p.speed + 2.0 * p.accel * d).sqrt())
+            };
+            p.t_enter + t + 0.5
+        })
         .fold(0.0, f64::max)
 }
 
