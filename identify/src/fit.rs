@@ -463,6 +463,9 @@ impl Problem<'_> {
         let with_a = derivs == Derivs::All;
         let d = self.block as f64;
         let edge = |b: usize| self.t0 + (b as f64 * d - 0.5) / self.fs;
+        // At constant speed (and no ∂/∂a wanted) every block's travel is v·Δ: one reciprocal
+        // for all rows, and the derivatives in their constant-speed form.
+        let const_inv_span = (m.a == 0.0 && !with_a).then(|| self.fs / (m.v * d));
         for (g, group) in self.groups.iter().enumerate() {
             let c = g * self.terms();
             for (j, r) in group.iter().enumerate() {
@@ -475,35 +478,49 @@ impl Problem<'_> {
                 }
                 let mut runs = out.push_runs(c..c + 1, j * t_len + ia, ib - ia);
                 let mut hint = 0;
+                // At a block edge t: the travel (m), the time since the passage, F and R.
                 let at = |t: f64, hint: &mut usize| {
-                    let (x, ds) = m.travel_with_derivatives(t - tau);
+                    let dt = t - tau;
+                    let x = m.travel(dt);
                     let (f, r) = r.integral_sweep(self.s_ref + x, hint);
-                    (x, ds, f, r)
+                    (x, dt, f, r)
                 };
                 let mut prev = at(edge(ia), &mut hint);
                 for idx in ia..ib {
                     let next = at(edge(idx + 1), &mut hint);
-                    let (x0, ds0, f0, r0) = prev;
-                    let (x1, ds1, f1, r1) = next;
+                    let (x0, dt0, f0, r0) = prev;
+                    let (x1, dt1, f1, r1) = next;
+                    prev = next;
                     let i = idx - ia;
+                    if let Some(inv) = const_inv_span {
+                        // ∂s/∂τ = −v at both edges, ∂s/∂v = t − τ.
+                        let val = (f1 - f0) * inv;
+                        runs.cols[0][i] = val;
+                        if with_d {
+                            runs.dtau[0][i] = (r0 - r1) * m.v * inv;
+                            runs.dv[0][i] = (r1 * dt1 - r0 * dt0 - val * (dt1 - dt0)) * inv;
+                        }
+                        continue;
+                    }
                     let span = x1 - x0;
                     if span.abs() <= 1e-12 * (x0.abs() + x1.abs()).max(1e-9) {
                         runs.cols[0][i] = r0;
-                        prev = next;
                         continue;
                     }
-                    let val = (f1 - f0) / span;
+                    let inv = 1.0 / span;
+                    let val = (f1 - f0) * inv;
                     runs.cols[0][i] = val;
-                    let der =
-                        |k: usize| (r1 * ds1[k] - r0 * ds0[k] - val * (ds1[k] - ds0[k])) / span;
                     if with_d {
+                        let ds0 = m.travel_with_derivatives(dt0).1;
+                        let ds1 = m.travel_with_derivatives(dt1).1;
+                        let der =
+                            |k: usize| (r1 * ds1[k] - r0 * ds0[k] - val * (ds1[k] - ds0[k])) * inv;
                         runs.dtau[0][i] = der(0);
                         runs.dv[0][i] = der(1);
+                        if with_a {
+                            runs.da[0][i] = der(2);
+                        }
                     }
-                    if with_a {
-                        runs.da[0][i] = der(2);
-                    }
-                    prev = next;
                 }
             }
         }
@@ -1042,27 +1059,32 @@ mod tests {
                 rel_tolerance: 1e-6,
             };
             let t_ref = 0.3;
+            // ∂/∂τ and ∂/∂v as the fit of a constant-speed vehicle builds them (at a = 0 the
+            // constant-speed form), ∂/∂a as that of a vehicle whose acceleration is fitted.
             let col = |v: f64, a: f64, tau: f64, d: usize| {
-                let c = p.axle_columns(&AxleMotion::new(v, a, tau, t_ref), tau, Derivs::All);
+                let want = if d == 3 { Derivs::All } else { Derivs::TauSpeed };
+                let c = p.axle_columns(&AxleMotion::new(v, a, tau, t_ref), tau, want);
                 [&c.cols, &c.dtau, &c.dv, &c.da][d][0].to_dense(rows)
             };
-            let (v, a, tau) = (18.0, -1.2, 0.4123);
-            let h = 1e-6;
-            let numeric = [
-                (col(v, a, tau + h, 0), col(v, a, tau - h, 0)),
-                (col(v + h, a, tau, 0), col(v - h, a, tau, 0)),
-                (col(v, a + h, tau, 0), col(v, a - h, tau, 0)),
-            ];
-            for (k, (up, down)) in numeric.iter().enumerate() {
-                let analytic = col(v, a, tau, k + 1);
-                let top = analytic.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
-                assert!(top > 0.0, "block {block}, parameter {k}: empty derivative");
-                for (i, an) in analytic.iter().enumerate() {
-                    let nu = (up[i] - down[i]) / (2.0 * h);
-                    assert!(
-                        (an - nu).abs() <= 1e-5 * top,
-                        "block {block}, parameter {k}, row {i}: {an} vs {nu}"
-                    );
+            for a in [-1.2, 0.0] {
+                let (v, tau) = (18.0, 0.4123);
+                let h = 1e-6;
+                let numeric = [
+                    (col(v, a, tau + h, 0), col(v, a, tau - h, 0)),
+                    (col(v + h, a, tau, 0), col(v - h, a, tau, 0)),
+                    (col(v, a + h, tau, 0), col(v, a - h, tau, 0)),
+                ];
+                for (k, (up, down)) in numeric.iter().enumerate() {
+                    let analytic = col(v, a, tau, k + 1);
+                    let top = analytic.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+                    assert!(top > 0.0, "block {block}, parameter {k}: empty derivative");
+                    for (i, an) in analytic.iter().enumerate() {
+                        let nu = (up[i] - down[i]) / (2.0 * h);
+                        assert!(
+                            (an - nu).abs() <= 1e-5 * top,
+                            "block {block}, a {a}, parameter {k}, row {i}: {an} vs {nu}"
+                        );
+                    }
                 }
             }
         }

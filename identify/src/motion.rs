@@ -32,7 +32,8 @@ impl AxleMotion {
     /// An axle of a vehicle at speed `v` at `t_ref` with acceleration `a`, passing the
     /// reference position at `tau`.
     pub fn new(v: f64, a: f64, tau: f64, t_ref: f64) -> Self {
-        let lever = if a == 0.0 { 0.0 } else { tau - t_ref };
+        // The lever stays in at a = 0 (where v + 0·lever is v exactly): ∂d/∂a needs it there.
+        let lever = tau - t_ref;
         AxleMotion { v: v + a * lever, a, lever }
     }
 
@@ -96,7 +97,7 @@ mod tests {
     #[test]
     fn travel_and_time_are_inverse_and_constant_speed_is_exact() {
         let m = AxleMotion::new(20.0, 0.0, 3.0, 1.0);
-        assert_eq!((m.v, m.lever), (20.0, 0.0));
+        assert_eq!((m.v, m.lever), (20.0, 2.0));
         assert_eq!(m.travel(0.25), 5.0);
         assert_eq!(m.time_to(5.0), 0.25);
         // Braking at 2 m/s² from 20 m/s at t_ref, passage 1 s later: 18 m/s, stops 9 s later

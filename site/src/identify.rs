@@ -64,9 +64,9 @@ pub struct IdentifySettings {
     /// own speed is read over 2 m only, and the constant-speed fit's misfit makes the axles'
     /// speeds differ by a few % even without noise or roughness: the simulator's 3-axle truck
     /// on a smooth road at 20 m/s reads −1.4 m/s² for true −1.5, 0 and +1.5 alike
-    /// (`identify/NOTES.md`, session 16). Default off: measured, it only costs (+10 %
-    /// identify time; `bwim eval --quick`: no record better, two worse). For chains that see
-    /// each axle over a longer base.
+    /// (`identify/NOTES.md`, session 16). Default off: measured, it only costs (+7 %
+    /// identify instructions; `bwim eval --quick`: no record better, four worse at `accel_min_z` 3).
+    /// For chains that see each axle over a longer base.
     pub fit_acceleration: bool,
     /// Largest |acceleration| the fit may reach (m/s²). Default 4 (past a truck's firm
     /// braking, ~3 m/s²; far past the ±1.5 of traffic at a junction).
@@ -76,10 +76,10 @@ pub struct IdentifySettings {
     /// standard error is counted over the residual's effective rows N·(1 − ρ)/(1 + ρ) (see
     /// `group_split_effective_rows`): a smooth misfit (bounce, roughness) the acceleration
     /// would absorb is not taken for independent samples. Default 3 (measured with
-    /// `fit_acceleration` on, `bwim eval --quick`: at 0 every fitted acceleration is reported
-    /// and on the simulator's "good" road the single trucks' speed p95 |e| rose 10.3 → 16.3 %,
-    /// the accelerating trucks' entry speed p95 14.3 → 24.1 %; at 3 two of 228 records take
-    /// an acceleration, both wrongly).
+    /// `fit_acceleration` on, `bwim eval --quick`, 228 records: at 0 every fitted acceleration
+    /// is reported and the single trucks' speed p95 |e| rose 10.3 → 18.6 %, the accelerating
+    /// trucks' entry speed p95 14.3 → 24.1 %; at 3 four records take an acceleration, all
+    /// wrongly, and single speed p95 is 12.4 %: `identify/NOTES.md`, session 16).
     pub accel_min_z: f64,
     /// Signals used by the model fit.
     pub fit_signal: FitSignal,
