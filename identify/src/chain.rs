@@ -411,8 +411,15 @@ impl Chain {
                 None => v.response.clone(),
             };
             let peak = own.max_abs().max(1e-300);
+            // A row that does not hold this VSSB has T_jk at round-off (e.g. 2e-16 of the
+            // row that does): exactly 0, so the fit does not sweep a column of noise.
+            let t_max = (0..rows.len()).map(|j| t[(j, kk)].abs()).fold(0.0, f64::max);
+            let weight = |j: usize| {
+                let w = t[(j, kk)];
+                if w.abs() <= 1e-12 * t_max { 0.0 } else { w / peak }
+            };
             let per: Vec<Pwl> = (0..rows.len())
-                .map(|j| Pwl::combine(&[(t[(j, kk)] / peak, &own)]))
+                .map(|j| Pwl::combine(&[(weight(j), &own)]))
                 .collect::<Option<Vec<_>>>()
                 .ok_or_else(|| IdentifyError::Site("bad VSSB component".into()))?;
             components.push(per);

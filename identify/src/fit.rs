@@ -381,6 +381,9 @@ impl Problem<'_> {
         let mut out = Columns::new(self.per_axle(), derivs);
         for (g, group) in self.groups.iter().enumerate() {
             for (j, r) in group.iter().enumerate() {
+                if r.is_zero() {
+                    continue;
+                }
                 let (ta, tb) = self.reach(m, tau, r.support());
                 let ia = (((ta - self.t0) * self.fs).floor().max(0.0)) as usize;
                 let ib = ((((tb - self.t0) * self.fs).ceil() + 1.0).max(0.0) as usize).min(t_len);
@@ -469,6 +472,9 @@ impl Problem<'_> {
         for (g, group) in self.groups.iter().enumerate() {
             let c = g * self.terms();
             for (j, r) in group.iter().enumerate() {
+                if r.is_zero() {
+                    continue;
+                }
                 let (ta, tb) = self.reach(m, tau, r.support());
                 let ia = (((ta - self.t0) * self.fs + 0.5) / d).floor().max(0.0) as usize;
                 let ib =

@@ -15,6 +15,8 @@ pub struct Pwl {
     cum: Vec<f64>,
     /// `slopes[k]`: slope of segment k (per m), kept so a sweep does not divide per point.
     slopes: Vec<f64>,
+    /// Whether every value is 0 (the response of a signal to a component it does not hold).
+    zero: bool,
 }
 
 impl Pwl {
@@ -41,7 +43,8 @@ impl Pwl {
             .zip(values.windows(2))
             .map(|(x, y)| (y[1] - y[0]) / (x[1] - x[0]))
             .collect();
-        Some(Pwl { knots, values, cum, slopes })
+        let zero = values.iter().all(|v| *v == 0.0);
+        Some(Pwl { knots, values, cum, slopes, zero })
     }
 
     /// Builds from `(knot, value)` points in any order (sorted here; see [`Pwl::new`]).
@@ -121,6 +124,11 @@ impl Pwl {
         (self.cum[k] + self.values[k] * dx + 0.5 * slope * dx * dx, val)
     }
 
+    /// Whether the function is 0 everywhere (model columns skip it).
+    pub fn is_zero(&self) -> bool {
+        self.zero
+    }
+
     /// Largest absolute value.
     pub fn max_abs(&self) -> f64 {
         self.values.iter().fold(0.0, |m, v| m.max(v.abs()))
@@ -149,6 +157,8 @@ mod tests {
         assert_eq!(t.eval(-1.0), (0.0, 0.0));
         assert_eq!(t.eval(3.5), (0.0, 0.0));
         let u = Pwl::new(vec![2.0, 4.0], vec![0.0, 0.0]).expect("valid");
+        assert!(u.is_zero() && !t.is_zero());
+        assert!(Pwl::combine(&[(0.0, &t)]).expect("valid").is_zero());
         let mut hint = 0;
         for k in 0..=40 {
             let x = -0.5 + 0.1 * k as f64;
