@@ -23,13 +23,7 @@ fn main() {
     let site = site(beam, &[8.0, 10.0, 12.0, 14.0]);
     let id = Identifier::new(&site).unwrap();
     for v in [10.0, 20.0, 30.0] {
-        let p = vec![Passage {
-            truck: Truck::five_axle(),
-            lane: 0,
-            speed: v,
-            t_enter: 0.5,
-            accel: 0.0,
-        }];
+        let p = vec![Passage::steady(Truck::five_axle(), 0, v, 0.5)];
         let d = duration(beam, &p).max(4.0);
         let data = generate(beam, &site, &p, Dynamics::rough(0.05, 1), d);
         let w = Window::raw(512.0, &data);

@@ -27,7 +27,7 @@ use std::borrow::Cow;
 use nalgebra::{DMatrix, DVector};
 
 use crate::lowpass::Lowpass;
-use crate::motion::AxleMotion;
+use crate::motion::{AxleMotion, Trajectory};
 use crate::pwl::Pwl;
 use crate::sparse::SparseCol;
 
@@ -69,9 +69,14 @@ impl VehicleModel {
         VehicleModel { free: false, speed_free: false, ..Self::free(v, taus) }
     }
 
+    /// The vehicle's motion.
+    pub fn trajectory(&self) -> Trajectory {
+        Trajectory { v: self.v, a: self.a, t_ref: self.t_ref }
+    }
+
     /// The travel of axle `i` ([`AxleMotion`]).
     pub fn axle_motion(&self, i: usize) -> AxleMotion {
-        AxleMotion::new(self.v, self.a, self.taus[i], self.t_ref)
+        self.trajectory().axle(self.taus[i])
     }
 
     fn n_theta(&self) -> usize {
@@ -361,8 +366,8 @@ impl Problem<'_> {
         w
     }
 
-    /// Rows `[ia, ib)` of window samples (or blocks of `block`) that a response with support
-    /// `(a, b)` (travel positions, m) reaches for an axle moving as `m` past s_ref at `tau`.
+    /// Window times (s) at which an axle moving as `m`, past s_ref at `tau`, enters and leaves
+    /// the support `(a, b)` (travel positions, m) of a response (±∞ where it never does).
     fn reach(&self, m: &AxleMotion, tau: f64, (a, b): (f64, f64)) -> (f64, f64) {
         (tau + m.time_to(a - self.s_ref), tau + m.time_to(b - self.s_ref))
     }
@@ -517,6 +522,9 @@ impl Problem<'_> {
                     let val = (f1 - f0) * inv;
                     runs.cols[0][i] = val;
                     if with_d {
+                        // Each inner edge's travel derivatives are computed for both blocks it
+                        // bounds: carrying them in `at` cost the constant-speed default 0.6 %
+                        // of identify's instructions, this only the acceleration fit.
                         let ds0 = m.travel_with_derivatives(dt0).1;
                         let ds1 = m.travel_with_derivatives(dt1).1;
                         let der =

@@ -44,7 +44,7 @@ use crate::detect::{Detection, detect, per_axle_speed};
 use crate::echo;
 use crate::fit::{FitResult, Problem, VehicleModel};
 use crate::lowpass::Lowpass;
-use crate::motion::AxleMotion;
+use crate::motion::Trajectory;
 use crate::vehicle::{Quality, VehicleAxles};
 use crate::window::Window;
 
@@ -1007,7 +1007,7 @@ impl Identifier {
         let ctx = &self.chains[lv.chain];
         let veh = &f.vehicles[0];
         let v = veh.v;
-        let motion = |tau: f64| AxleMotion::new(v, veh.a, tau, veh.t_ref);
+        let traj = veh.trajectory();
         let s_ref = ctx.chain.s_ref();
         let amps = &f.amplitudes[0];
         // Reported positions: every fitted axle of a group whose axles are plausible
@@ -1055,7 +1055,7 @@ impl Identifier {
                 .map(|g| {
                     combine(&g.vehicles[0].taus)
                         .iter()
-                        .map(|&t| t + motion(t).time_to(vb.s_o - s_ref))
+                        .map(|&t| t + traj.axle(t).time_to(vb.s_o - s_ref))
                         .collect()
                 })
                 .unwrap_or_else(|| vec![f64::NAN; taus.len()]);
@@ -1075,7 +1075,7 @@ impl Identifier {
         Some(self.record(
             lv,
             run,
-            (v, veh.a, veh.t_ref),
+            traj,
             &taus,
             (&in_group, groups),
             &pos_amps,
@@ -1087,14 +1087,14 @@ impl Identifier {
         ))
     }
 
-    /// The record of one vehicle moving at speed v at t_ref with acceleration a (`(v, a,
-    /// t_ref)`; a = 0: constant speed v) whose reported positions pass s_ref at `taus`.
+    /// The record of one vehicle moving as `traj` whose reported positions pass s_ref at
+    /// `taus`.
     #[allow(clippy::too_many_arguments)]
     fn record(
         &self,
         lv: &LaneVehicle,
         run: &ChainRun,
-        (v, a, t_ref): (f64, f64, f64),
+        traj: Trajectory,
         taus: &[f64],
         (in_group, groups): (&[bool], Vec<Vec<usize>>),
         amps: &[f64],
@@ -1107,19 +1107,16 @@ impl Identifier {
         let ctx = &self.chains[lv.chain];
         let s_ref = ctx.chain.s_ref();
         let n = taus.len();
-        // The vehicle's travel from window time t1 to t2 (m), and its axle passing s_ref at t.
-        let travel = |t1: f64, t2: f64| AxleMotion::new(v, a, t1, t_ref).travel(t2 - t1);
-        let motion = |t: f64| AxleMotion::new(v, a, t, t_ref);
         let passage: Vec<Vec<f64>> = taus
             .iter()
             .map(|&t| {
-                ctx.chain.vssbs.iter().map(|vb| t + motion(t).time_to(vb.s_o - s_ref)).collect()
+                ctx.chain.vssbs.iter().map(|vb| t + traj.axle(t).time_to(vb.s_o - s_ref)).collect()
             })
             .collect();
-        let offsets: Vec<f64> = taus.iter().map(|&t| travel(taus[0], t)).collect();
+        let offsets: Vec<f64> = taus.iter().map(|&t| traj.travel(taus[0], t)).collect();
         let spacings: Vec<f64> = offsets.windows(2).map(|w| w[1] - w[0]).collect();
         // The first position at the lane's entrance: its time, and the speed then.
-        let first = motion(taus[0]);
+        let first = traj.axle(taus[0]);
         let back = first.time_to(-s_ref);
         let back = if back.is_finite() { back } else { -s_ref / first.v };
         let (t0_s, entry_speed) = (taus[0] + back, first.speed(back).max(f64::MIN_POSITIVE));
@@ -1128,7 +1125,7 @@ impl Identifier {
         for i in 0..n {
             let times: Vec<f64> =
                 vssb_times.iter().map(|vt| vt.get(i).copied().unwrap_or(f64::NAN)).collect();
-            let m = motion(taus[i]);
+            let m = traj.axle(taus[i]);
             for k in 0..times.len().saturating_sub(1) {
                 let (s0, s1) = (ctx.chain.vssbs[k].s_o, ctx.chain.vssbs[k + 1].s_o);
                 let d = s1 - s0;
@@ -1142,7 +1139,7 @@ impl Identifier {
             }
             if i > 0 {
                 for vt in vssb_times {
-                    let sp = travel(vt[i - 1], vt[i]);
+                    let sp = traj.travel(vt[i - 1], vt[i]);
                     if sp.is_finite() {
                         ss += (sp - spacings[i - 1]).powi(2);
                         ns += 1;
@@ -1164,7 +1161,7 @@ impl Identifier {
         VehicleAxles {
             lane: ctx.chain.lane,
             speed_mps: entry_speed,
-            accel_mps2: a,
+            accel_mps2: traj.a,
             t0_s,
             axle_count: n,
             passage_times_s: passage,
@@ -1244,7 +1241,7 @@ impl Identifier {
         Some(self.record(
             lv,
             run,
-            (v, 0.0, 0.0),
+            Trajectory { v, a: 0.0, t_ref: 0.0 },
             &taus,
             (&in_group, (0..taus.len()).map(|p| vec![p]).collect()),
             &amps,

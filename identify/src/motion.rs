@@ -17,6 +17,30 @@
 //! extremum ∂d/∂τ_i = −v_i, ∂d/∂v = −v_i/a, ∂d/∂a = −v_i·(τ_i − t_ref)/a + v_i²/(2a²).
 //! The travel of the window time t is d(t − τ_i); with a = 0 it is v·(t − τ_i) exactly.
 
+/// A vehicle's motion: speed `v` at window time `t_ref` (m/s, s) and constant acceleration `a`
+/// (m/s²; 0 = constant speed, where `t_ref` does not matter).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trajectory {
+    /// Speed at `t_ref` (m/s).
+    pub v: f64,
+    /// Acceleration (m/s²).
+    pub a: f64,
+    /// Reference time of `v` (s).
+    pub t_ref: f64,
+}
+
+impl Trajectory {
+    /// The travel of the vehicle's axle that passes the reference position at `tau`.
+    pub fn axle(&self, tau: f64) -> AxleMotion {
+        AxleMotion::new(self.v, self.a, tau, self.t_ref)
+    }
+
+    /// Distance the vehicle travels from window time `t1` to `t2` (m).
+    pub fn travel(&self, t1: f64, t2: f64) -> f64 {
+        self.axle(t1).travel(t2 - t1)
+    }
+}
+
 /// An axle's travel relative to its passage of the reference position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxleMotion {

@@ -46,13 +46,7 @@ fn measure(
         let exp = expected_spacings(&truck, 2.0);
         for &v in speeds {
             for seed in 0..seeds {
-                let p = vec![Passage {
-                    truck: truck.clone(),
-                    lane: 0,
-                    speed: v,
-                    t_enter: 0.5,
-                    accel: 0.0,
-                }];
+                let p = vec![Passage::steady(truck.clone(), 0, v, 0.5)];
                 let mut dy = if dynamic { Dynamics::rough(noise, 0) } else { Dynamics::none() };
                 dy.noise = noise;
                 dy.seed = seed * 1000 + ti as u64 * 100 + v as u64;
@@ -126,13 +120,7 @@ fn measure_dy(settings: IdentifySettings, dy0: Dynamics, seeds: u64, speeds: &[f
         let exp = expected_spacings(&truck, 2.0);
         for &v in speeds {
             for seed in 0..seeds {
-                let p = vec![Passage {
-                    truck: truck.clone(),
-                    lane: 0,
-                    speed: v,
-                    t_enter: 0.5,
-                    accel: 0.0,
-                }];
+                let p = vec![Passage::steady(truck.clone(), 0, v, 0.5)];
                 let mut dy = dy0;
                 dy.seed = seed * 1000 + ti as u64 * 100 + v as u64;
                 let data = generate(beam, &site, &p, dy, duration(beam, &p));

@@ -29,13 +29,7 @@ fn isolated_strain_is_the_eq11_triangle_for_any_supports() {
         let site = site(beam, &xs);
         let chain = Chain::new(&site, 0).unwrap();
         let v = 10.0;
-        let p = [Passage {
-            truck: Truck { loads: vec![100.0], spacings: vec![] },
-            lane: 0,
-            speed: v,
-            t_enter: 0.1,
-            accel: 0.0,
-        }];
+        let p = [Passage::steady(Truck { loads: vec![100.0], spacings: vec![] }, 0, v, 0.1)];
         let data = generate(beam, &site, &p, Dynamics::none(), duration(beam, &p));
         let iso = chain.isolated(&data);
         let share = lateral(0, 1) * STRAIN_PER_KNM * 100.0;

@@ -33,7 +33,7 @@ fn check_vehicle(out: &[VehicleAxles], lane: u32, truck: &Truck, v: f64, tol: f6
 fn single_vehicle_gives_no_phantom() {
     for (lane, truck) in [(0, Truck::two_axle()), (1, Truck::three_axle()), (0, Truck::five_axle())]
     {
-        let p = [Passage { truck: truck.clone(), lane, speed: 20.0, t_enter: 0.5, accel: 0.0 }];
+        let p = [Passage::steady(truck.clone(), lane, 20.0, 0.5)];
         let out = run(&p, Dynamics::rough(0.02, 3));
         assert_eq!(out.len(), 1, "{out:#?}");
         check_vehicle(&out, lane as u32 + 1, &truck, 20.0, 0.05);
@@ -42,8 +42,7 @@ fn single_vehicle_gives_no_phantom() {
 
 #[test]
 fn vehicle_on_the_centre_line_is_one_vehicle() {
-    let p =
-        [Passage { truck: Truck::three_axle(), lane: 2, speed: 20.0, t_enter: 0.5, accel: 0.0 }];
+    let p = [Passage::steady(Truck::three_axle(), 2, 20.0, 0.5)];
     let out = run(&p, Dynamics::none());
     assert_eq!(out.len(), 1, "{out:#?}");
 }
@@ -53,14 +52,8 @@ fn side_by_side_and_staggered_give_one_vehicle_per_lane() {
     for gap in [0.0, 5.0] {
         for v in [10.0, 20.0, 30.0] {
             let p = [
-                Passage { truck: Truck::two_axle(), lane: 0, speed: v, t_enter: 0.5, accel: 0.0 },
-                Passage {
-                    truck: Truck::three_axle(),
-                    lane: 1,
-                    speed: v,
-                    t_enter: 0.5 - gap / v,
-                    accel: 0.0,
-                },
+                Passage::steady(Truck::two_axle(), 0, v, 0.5),
+                Passage::steady(Truck::three_axle(), 1, v, 0.5 - gap / v),
             ];
             let out = run(&p, Dynamics::none());
             assert_eq!(out.len(), 2, "gap {gap} v {v}: {out:#?}");
@@ -74,8 +67,8 @@ fn side_by_side_and_staggered_give_one_vehicle_per_lane() {
 fn different_speeds_in_two_lanes() {
     for v2 in [10.0, 15.0, 25.0, 30.0] {
         let p = [
-            Passage { truck: Truck::two_axle(), lane: 0, speed: 20.0, t_enter: 0.5, accel: 0.0 },
-            Passage { truck: Truck::three_axle(), lane: 1, speed: v2, t_enter: 0.5, accel: 0.0 },
+            Passage::steady(Truck::two_axle(), 0, 20.0, 0.5),
+            Passage::steady(Truck::three_axle(), 1, v2, 0.5),
         ];
         let out = run(&p, Dynamics::none());
         assert_eq!(out.len(), 2, "v2 {v2}: {out:#?}");
@@ -90,14 +83,8 @@ fn different_speeds_in_two_lanes() {
 fn staggered_ten_metres() {
     for v in [10.0, 20.0, 30.0] {
         let p = [
-            Passage { truck: Truck::two_axle(), lane: 0, speed: v, t_enter: 0.5, accel: 0.0 },
-            Passage {
-                truck: Truck::three_axle(),
-                lane: 1,
-                speed: v,
-                t_enter: 0.5 - 10.0 / v,
-                accel: 0.0,
-            },
+            Passage::steady(Truck::two_axle(), 0, v, 0.5),
+            Passage::steady(Truck::three_axle(), 1, v, 0.5 - 10.0 / v),
         ];
         let out = run(&p, Dynamics::none());
         assert_eq!(out.len(), 2, "v {v}: {out:#?}");
@@ -116,8 +103,8 @@ fn side_by_side_axles_closer_than_the_merge_tolerance() {
     let three = Truck { loads: vec![35.6, 142.3, 142.3], spacings: vec![4.4, 4.3] };
     for v in [10.0, 20.0, 30.0] {
         let p = [
-            Passage { truck: Truck::two_axle(), lane: 0, speed: v, t_enter: 0.5, accel: 0.0 },
-            Passage { truck: three.clone(), lane: 1, speed: v, t_enter: 0.5, accel: 0.0 },
+            Passage::steady(Truck::two_axle(), 0, v, 0.5),
+            Passage::steady(three.clone(), 1, v, 0.5),
         ];
         let out = run(&p, Dynamics::none());
         assert_eq!(out.len(), 2, "v {v}: {out:#?}");

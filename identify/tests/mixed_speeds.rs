@@ -28,10 +28,7 @@ fn run(passages: &[Passage], dy: Dynamics, restack: f64) -> Vec<VehicleAxles> {
 fn follower(slow: f64, fast: f64) -> [Passage; 2] {
     let five = Truck::five_axle();
     let t_fast = 0.5 + (17.0 + five.length()) / slow;
-    [
-        Passage { truck: five, lane: 0, speed: slow, t_enter: 0.5, accel: 0.0 },
-        Passage { truck: Truck::three_axle(), lane: 0, speed: fast, t_enter: t_fast, accel: 0.0 },
-    ]
+    [Passage::steady(five, 0, slow, 0.5), Passage::steady(Truck::three_axle(), 0, fast, t_fast)]
 }
 
 fn at_speed(out: &[VehicleAxles], v: f64) -> Option<&VehicleAxles> {

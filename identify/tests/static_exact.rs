@@ -39,7 +39,7 @@ fn run_site(
     truck: Truck,
     v: f64,
 ) -> Vec<bwim_identify::VehicleAxles> {
-    let p = vec![Passage { truck, lane: 0, speed: v, t_enter: 0.4, accel: 0.0 }];
+    let p = vec![Passage::steady(truck, 0, v, 0.4)];
     let d = duration(beam, &p);
     let data = generate(beam, site, &p, Dynamics::none(), d);
     let id = Identifier::new(site).expect("identifier");

@@ -206,6 +206,16 @@ impl<'a> EventView<'a> {
     pub fn to_f64(&self) -> Vec<f64> {
         self.data.iter().map(|v| f64::from(*v)).collect()
     }
+
+    /// Channels `channels` (indices into the window's, in that order) as one channel-major
+    /// f64 buffer.
+    pub fn channels_to_f64(&self, channels: &[usize]) -> Vec<f64> {
+        let n = self.len();
+        channels
+            .iter()
+            .flat_map(|&c| self.data[c * n..(c + 1) * n].iter().map(|&v| f64::from(v)))
+            .collect()
+    }
 }
 
 #[cfg(test)]
@@ -245,5 +255,7 @@ mod tests {
         assert!(EventView::new(&h, &data, 3).is_err());
         let v = EventView::new(&h, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], 2).expect("view");
         assert_eq!(v.channels_f64(), vec![vec![1.0, 2.0, 3.0, 4.0], vec![5.0, 6.0, 7.0, 8.0]]);
+        assert_eq!(v.channels_to_f64(&[1]), vec![5.0, 6.0, 7.0, 8.0]);
+        assert_eq!(v.channels_to_f64(&[1, 0]), [&v.to_f64()[4..], &v.to_f64()[..4]].concat());
     }
 }

@@ -249,12 +249,7 @@ impl WeighStep {
         let h = view.header;
         let filtered = (|| -> Result<Vec<f32>, FilterError> {
             let mut lp = Lowpass::design(h.filter_order as usize, h.cutoff_hz, h.sample_rate_hz)?;
-            let n = view.len();
-            let data: Vec<f64> = self
-                .channels
-                .iter()
-                .flat_map(|&c| view.data[c * n..(c + 1) * n].iter().map(|&v| f64::from(v)))
-                .collect();
+            let data = view.channels_to_f64(&self.channels);
             let mut out = vec![0.0; data.len()];
             lp.filtfilt_channels(&data, self.channels.len(), &mut out)?;
             Ok(out.iter().map(|&v| v as f32).collect())

@@ -122,6 +122,11 @@ pub struct Passage {
 }
 
 impl Passage {
+    /// A vehicle at constant speed.
+    pub fn steady(truck: Truck, lane: usize, speed: f64, t_enter: f64) -> Self {
+        Passage { truck, lane, speed, t_enter, accel: 0.0 }
+    }
+
     /// Distance the first axle has travelled past the bridge's start at window time t (m).
     pub fn travel(&self, t: f64) -> f64 {
         let dt = t - self.t_enter;
