@@ -457,6 +457,16 @@ impl Chain {
         Ok(FitBasis { rows, responses, components: Vec::new(), nuisance: Vec::new() })
     }
 
+    /// Fit signals that are the chain's gauges themselves (one row per gauge), with `lines`
+    /// (each gauge's influence line for a load in the chain's lane, [`Chain::gauge_lines`]) as
+    /// their responses: Moses' model on this girder.
+    pub fn gauge_basis(&self, lines: Vec<Pwl>) -> FitBasis {
+        let n = self.len();
+        let rows =
+            (0..n).map(|g| (0..n).map(|k| if k == g { 1.0 } else { 0.0 }).collect()).collect();
+        FitBasis { rows, responses: lines, components: Vec::new(), nuisance: Vec::new() }
+    }
+
     /// Projects the chain's gauges of a window on the basis rows, over samples `from..to`.
     pub fn project(
         &self,

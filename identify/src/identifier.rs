@@ -64,6 +64,9 @@ struct ChainCtx {
     chain: Chain,
     iso_basis: FitBasis,
     global_basis: Option<FitBasis>,
+    /// The chain's gauges themselves with the site's influence lines of the chain's lane
+    /// (`None` without such lines): the outer-axle test's signals.
+    gauge_basis: Option<FitBasis>,
 }
 
 /// The identification stage for one site.
@@ -89,6 +92,7 @@ struct ChainRun {
     iso_raw: Vec<Vec<f64>>,
     iso_proj: Vec<Vec<f64>>,
     global_proj: Option<Vec<Vec<f64>>>,
+    gauge_proj: Option<Vec<Vec<f64>>>,
     det: Detection,
 }
 
@@ -118,9 +122,11 @@ impl Identifier {
                 Some(b) => b.mode_strain_shapes(&chain.x, s.nuisance_modes)?,
                 None => Vec::new(),
             };
-            let lines = if s.use_channel_influence_lines { chain.gauge_lines(site) } else { None };
+            let site_lines = chain.gauge_lines(site);
+            let lines = if s.use_channel_influence_lines { site_lines.clone() } else { None };
             let transfer = lines.is_none() || s.influence_lines_transfer_force;
             let iso_basis = chain.isolated_basis_with(&modes, lines.as_deref(), transfer)?;
+            let gauge_basis = site_lines.map(|l| chain.gauge_basis(l));
             let global_basis = match (&beam, s.fit_signal) {
                 (Some(b), FitSignal::IsolatedThenGlobal) => {
                     let gm = b.mode_strain_shapes(&chain.x, s.global_nuisance_modes)?;
@@ -128,7 +134,7 @@ impl Identifier {
                 }
                 _ => None,
             };
-            chains.push(ChainCtx { chain, iso_basis, global_basis });
+            chains.push(ChainCtx { chain, iso_basis, global_basis, gauge_basis });
         }
         Ok(Identifier {
             settings: s,
@@ -165,7 +171,9 @@ impl Identifier {
             let iso_proj = ctx.chain.project(&ctx.iso_basis, window.raw, 0, n);
             let global_proj =
                 ctx.global_basis.as_ref().map(|b| ctx.chain.project(b, window.raw, 0, n));
-            runs.push(ChainRun { iso_raw, iso_proj, global_proj, det });
+            let gauge_proj =
+                ctx.gauge_basis.as_ref().map(|b| ctx.chain.project(b, window.raw, 0, n));
+            runs.push(ChainRun { iso_raw, iso_proj, global_proj, gauge_proj, det });
         }
         // Step 2: candidate axles of every chain (fitted when the method is the model fit).
         let mut uaxles: Vec<UAxle> = Vec::new();
@@ -226,12 +234,15 @@ impl Identifier {
             let mut results: Vec<Option<Kept>> = vec![None; lane_vehicles.len()];
             // Interferers use the other vehicles' refined times: repeat when there are several.
             let passes = if lane_vehicles.len() > 1 { s.interferer_passes } else { 1 };
-            for _pass in 0..passes {
+            for pass in 0..passes {
+                // The outer-axle test (costly with many interferers) in the last round only.
+                let outer = pass + 1 == passes;
                 for (k, lv) in lane_vehicles.iter().enumerate() {
                     let interferers = self.interferers(lv.chain, k, &lane_vehicles, &params);
                     let own = VehicleModel::free(params[k].0, params[k].1.clone());
+                    let run = &runs[lv.chain];
                     if let Some((f, groups)) =
-                        self.refine_vehicle(lv.chain, &runs[lv.chain], own, interferers.clone())
+                        self.refine_vehicle(lv.chain, run, own, interferers.clone(), outer)
                     {
                         params[k] = (f.vehicles[0].v, f.vehicles[0].taus.clone());
                         results[k] = Some((f, groups, interferers));
@@ -690,14 +701,16 @@ impl Identifier {
         prob.fit(vehicles)
     }
 
-    /// Final fit of one vehicle on its chain with model-order selection and group tests.
-    /// Returns the fit (vehicle 0 is the own one) and the group flag of each own position.
+    /// Final fit of one vehicle on its chain with model-order selection and group tests, and
+    /// with `outer` the outer-axle test ([`Self::outer_axle`]). Returns the fit (vehicle 0 is
+    /// the own one) and the group flag of each own position.
     fn refine_vehicle(
         &self,
         ci: usize,
         run: &ChainRun,
         own: VehicleModel,
         interferers: Vec<VehicleModel>,
+        outer: bool,
     ) -> Option<(FitResult, Vec<Vec<usize>>)> {
         let s = &self.settings;
         let pen = s.order_penalty;
@@ -755,6 +768,25 @@ impl Identifier {
                 _ => break,
             }
         }
+        // Outer axles: one more axle ahead of or behind the vehicle, tested on the gauges' own
+        // strains, which see a light axle over the whole span instead of one VSSB base; before
+        // the isolated add step (so that it does not place a sub-axle for the missing axle's
+        // misfit) and after the group splits (the vehicle's speed and axles are then closer).
+        let outer = |mut best: FitResult| {
+            while outer && best.vehicles[0].taus.len() < s.max_axles {
+                let Some(t_new) = self.outer_axle(ci, run, &best, &interferers) else { break };
+                let mut cand = best.vehicles[0].clone();
+                cand.taus.push(t_new);
+                cand.taus.sort_by(f64::total_cmp);
+                match fit(&cand) {
+                    Some(f) if self.plausible_axles(&f) => best = f,
+                    _ => break,
+                }
+            }
+            best
+        };
+        best = outer(best);
+        let n_after_outer = best.vehicles[0].taus.len();
         // Add: the residual's matched filter for one more axle. One that ends closer than the
         // VSSB resolution to another is a sub-axle of that position: it passes the group
         // split's test (`group_split_penalty`, the effective rows, a plausible group) instead.
@@ -777,19 +809,7 @@ impl Identifier {
             cand.taus.sort_by(f64::total_cmp);
             let k = cand.taus.iter().position(|t| *t == t_new).unwrap_or(0);
             match fit(&cand) {
-                Some(f)
-                    if added(&f, &best, k)
-                        && f.amplitudes[0].iter().all(|a| {
-                            *a > s.min_relative_axle_load
-                                * f.amplitudes[0].iter().fold(0.0, |m: f64, x| m.max(*x))
-                        })
-                        && f.vehicles[0]
-                            .taus
-                            .windows(2)
-                            .all(|w| (w[1] - w[0]) * f.vehicles[0].v >= s.min_axle_spacing_m) =>
-                {
-                    best = f
-                }
+                Some(f) if added(&f, &best, k) && self.plausible_axles(&f) => best = f,
                 _ => break,
             }
         }
@@ -849,7 +869,105 @@ impl Identifier {
                 }
             }
         }
+        // The outer test again on the final axles and speed, unless the add and split steps
+        // changed nothing (the fit is then the one the first test saw); an axle it adds is a
+        // position of its own unless it falls within the VSSB resolution of the first or last.
+        let n_axles = best.vehicles[0].taus.len();
+        if n_axles != n_after_outer {
+            best = outer(best);
+            if best.vehicles[0].taus.len() > n_axles {
+                members = group_members(&best.vehicles[0], res);
+            }
+        }
         Some((best, members))
+    }
+
+    /// Time (at s_ref) of one more axle of `f`'s own vehicle ahead of its first axle or behind
+    /// its last, found on the chain's gauge strains with the site's influence lines (Moses'
+    /// model on this girder, the vehicle's speed and passage times held): the place along
+    /// `[min_axle_spacing_m, max_axle_spacing_m]` on either side where the extra axle lowers
+    /// the residual most, returned when it passes `outer_axle_penalty`'s criterion over the
+    /// residual's effective rows with a plausible load. `None` without the lines or the test
+    /// (`outer_axle_test`).
+    fn outer_axle(
+        &self,
+        ci: usize,
+        run: &ChainRun,
+        f: &FitResult,
+        interferers: &[VehicleModel],
+    ) -> Option<f64> {
+        let s = &self.settings;
+        if !s.outer_axle_test {
+            return None;
+        }
+        let pen = s.outer_axle_penalty;
+        let ctx = &self.chains[ci];
+        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let veh = &f.vehicles[0];
+        let v = veh.v;
+        let (first, last) = (*veh.taus.first()?, *veh.taus.last()?);
+        let n = proj.first()?.len();
+        let own = VehicleModel::fixed(v, veh.taus.clone());
+        let (from, to) =
+            self.crop_for(ctx, basis, std::slice::from_ref(&own), v, s.max_axle_spacing_m, n);
+        let crop = Rows { from, to, block: self.fit_block(ctx, v, false) };
+        let fit = |taus: Vec<f64>| {
+            let mut all = vec![VehicleModel::fixed(v, taus)];
+            all.extend(interferers.iter().cloned());
+            self.fit_signals(ctx, basis, proj, &all, v, 1, Some(crop), None)
+        };
+        let base = fit(veh.taus.clone())?;
+        // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last).
+        let try_at = |d: f64, found: &mut Option<(f64, f64, FitResult)>| {
+            let t = if d > 0.0 { first - d / v } else { last - d / v };
+            let mut taus = veh.taus.clone();
+            let k = if d > 0.0 { 0 } else { taus.len() };
+            taus.insert(k, t);
+            if let Some(g) = fit(taus)
+                && g.amplitudes[0][k] > 0.0
+                && found.as_ref().is_none_or(|b| g.rss < b.2.rss)
+            {
+                *found = Some((d, t, g));
+            }
+        };
+        // A coarse search on both sides, then a fifth of its step around the best: the
+        // residual is smooth in d (the lines span the bridge).
+        let step = s.outer_axle_step_m;
+        let (d_min, d_max) = (s.min_axle_spacing_m, s.max_axle_spacing_m);
+        let mut found = None;
+        for sign in [1.0, -1.0] {
+            let mut d = d_min;
+            while d <= d_max {
+                try_at(sign * d, &mut found);
+                d += step;
+            }
+        }
+        let d0 = found.as_ref()?.0;
+        for i in -4..=4 {
+            let d = d0 + i as f64 * step / 5.0;
+            if i != 0 && (d_min..=d_max).contains(&d.abs()) && d.signum() == d0.signum() {
+                try_at(d, &mut found);
+            }
+        }
+        let (_, t, g) = found?;
+        let amps = &g.amplitudes[0];
+        let k = if t < first { 0 } else { amps.len() - 1 };
+        let top = amps.iter().fold(0.0, |m: f64, a| m.max(*a));
+        let rows = base.effective_rows();
+        let gain = rows * (base.rss / g.rss.max(1e-300)).ln();
+        let bar = pen * 2.0 * (base.n as f64 * base.block as f64).ln();
+        (gain > bar && amps[k] > s.min_relative_axle_load * top).then_some(t)
+    }
+
+    /// Whether every own axle of fit `f` is a possible axle: its load above
+    /// `min_relative_axle_load` of the vehicle's largest, and consecutive axles at least
+    /// `min_axle_spacing_m` apart.
+    fn plausible_axles(&self, f: &FitResult) -> bool {
+        let s = &self.settings;
+        let (veh, amps) = (&f.vehicles[0], &f.amplitudes[0]);
+        let top = amps.iter().fold(0.0, |m: f64, x| m.max(*x));
+        amps.iter().all(|a| *a > s.min_relative_axle_load * top)
+            && veh.taus.windows(2).all(|w| (w[1] - w[0]) * veh.v >= s.min_axle_spacing_m)
     }
 
     /// Whether `split`, `base` with one more sub-axle in a position, beats it by the group

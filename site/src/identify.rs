@@ -142,6 +142,21 @@ pub struct IdentifySettings {
     /// Test each reported position for an unresolved group (a split into two sub-axles closer
     /// than the VSSB can separate); a group is reported at its load-weighted position (Eq. 17).
     pub group_split_test: bool,
+    /// Before the isolated add step, test one more axle ahead of the vehicle's first or behind
+    /// its last on the chain's gauge strains with the site's influence lines, which see an
+    /// axle over the whole span, not over one VSSB base (a light steer axle under noise).
+    /// Needs the site's per-channel lines of the chain's lane; without them, no test.
+    pub outer_axle_test: bool,
+    /// The outer-axle test keeps the extra axle when N_eff·ln(RSS₀/RSS₁) exceeds this multiple
+    /// of the BIC penalty of its two parameters (time and load), 2·ln N (N the fit's samples,
+    /// N_eff the effective residual rows of the fit without it, as in
+    /// `group_split_effective_rows`), its load is at least `min_relative_axle_load` of the
+    /// vehicle's largest, and the isolated fit then keeps it as plausible. Default 0.5
+    /// (`identify/NOTES.md` session 17: 0.3–1.0 add no axle at noise 0; 0.3 a phantom more).
+    pub outer_axle_penalty: f64,
+    /// Step of the outer-axle test's search over the extra axle's spacing (m); the best is
+    /// then refined to a fifth of it.
+    pub outer_axle_step_m: f64,
     /// Consecutive axles closer than this are one reported position (an axle group the VSSB
     /// cannot separate); `None` = the chain's smallest gauge spacing (the VSSB's resolution).
     pub group_max_spacing_m: Option<f64>,
@@ -254,6 +269,9 @@ impl Default for IdentifySettings {
             order_penalty: 1.0,
             min_relative_axle_load: 0.08,
             group_split_test: true,
+            outer_axle_test: true,
+            outer_axle_penalty: 0.5,
+            outer_axle_step_m: 1.0,
             group_max_spacing_m: None,
             cross_lane_ratio: 0.7,
             shared_axle_min_ratio: 0.25,
@@ -324,6 +342,8 @@ impl IdentifySettings {
             ("order_penalty", self.order_penalty),
             ("max_accel_mps2", self.max_accel_mps2),
             ("group_split_penalty", self.group_split_penalty),
+            ("outer_axle_penalty", self.outer_axle_penalty),
+            ("outer_axle_step_m", self.outer_axle_step_m),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {

@@ -1,0 +1,121 @@
+//! The outer-axle test (`identify.outer_axle_test`): a light steer axle that the isolated
+//! signals lose under noise is found on the chain's gauge strains with the site's influence
+//! lines, and a truck without such an axle gains none.
+//!
+//! The site's per-channel lines here are the synthetic beam's closed-form moment lines times
+//! the generator's lateral share and strain scale, so they are the exact lines of the signals
+//! the generator writes (white noise is the only misfit).
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use bwim_identify::{Identifier, VehicleAxles, Window};
+use bwim_site::{InfluenceLine, Site};
+use common::*;
+
+const XS: [f64; 4] = [8.0, 10.0, 12.0, 14.0];
+const L: f64 = 20.0;
+
+/// The synthetic site with every chain gauge's line for a load in its lane.
+fn site_with_lines(outer: bool) -> Site {
+    let beam = Beam::Simple(L);
+    let mut site = site(beam, &XS);
+    let dx = 0.05;
+    let n = (L / dx).round() as usize + 1;
+    for (lane_idx, lane) in site.lanes.clone().iter().enumerate() {
+        for name in &lane.vssb_channels {
+            let ch = site.channels.iter().find(|c| &c.name == name).unwrap().clone();
+            let share = lateral(lane_idx, ch.girder - 1) * STRAIN_PER_KNM;
+            site.weigh.influence_lines.push(InfluenceLine {
+                lane: lane.id,
+                channel: Some(ch.name.clone()),
+                x0_m: 0.0,
+                dx_m: dx,
+                microstrain_per_kn: (0..n)
+                    .map(|k| share * beam.il(ch.x_m, k as f64 * dx))
+                    .collect(),
+                source: "closed form".into(),
+            });
+        }
+    }
+    site.identify.outer_axle_test = outer;
+    site
+}
+
+fn identify(site: &Site, truck: &Truck, v: f64, noise: f64, seed: u64) -> Vec<VehicleAxles> {
+    let beam = Beam::Simple(L);
+    let p = vec![Passage::steady(truck.clone(), 0, v, 0.4)];
+    let d = duration(beam, &p);
+    let dy = Dynamics { noise, seed, ..Dynamics::none() };
+    let data = generate(beam, site, &p, dy, d);
+    let id = Identifier::new(site).expect("identifier");
+    id.identify(&Window::raw(site.sample_rate_hz, &data)).expect("identify")
+}
+
+/// The record of lane 1 with the most axles (a stray one-axle record of noise aside).
+fn main_record(out: &[VehicleAxles]) -> Option<&VehicleAxles> {
+    out.iter().filter(|r| r.lane == 1).max_by_key(|r| r.axle_count)
+}
+
+#[test]
+fn a_light_steer_axle_lost_under_noise_is_found_on_the_gauge_strains() {
+    // The HS20 truck's 35.6 kN steer ahead of two 142.3 kN axles, noise 10 % of the passage
+    // RMS: the isolated fit alone loses the steer in most runs (here: in all six).
+    let truck = Truck::three_axle();
+    let (on, off) = (site_with_lines(true), site_with_lines(false));
+    let (mut found_on, mut found_off) = (0, 0);
+    let mut steer_err = Vec::new();
+    let seeds = 1..=6u64;
+    for seed in seeds.clone() {
+        for (site, found) in [(&on, &mut found_on), (&off, &mut found_off)] {
+            let out = identify(site, &truck, 20.0, 0.10, seed);
+            let r = main_record(&out).expect("the truck is found");
+            if r.axle_count == 3 {
+                *found += 1;
+                if site.identify.outer_axle_test {
+                    // A light axle under this noise is placed within about half a metre.
+                    let e = (r.spacings_m[0] - 4.27).abs();
+                    assert!(e < 1.0, "seed {seed}: spacings {:?}", r.spacings_m);
+                    steer_err.push(e);
+                }
+            }
+        }
+    }
+    let n = seeds.count();
+    assert!(found_off < n, "the isolated fit alone found every steer: the case tests nothing");
+    assert_eq!(found_on, n, "steer found in {found_on} of {n} runs (without the test {found_off})");
+    let mean = steer_err.iter().sum::<f64>() / n as f64;
+    assert!(mean < 0.5, "mean steer spacing error {mean:.2} m: {steer_err:?}");
+}
+
+/// Wherever the isolated fit alone reads the truck right (its axles, spacings within 10 %), the
+/// outer-axle test keeps it
+/// (it adds no axle where none is hidden), and the speed stays the same within 0.5 %.
+#[test]
+fn trucks_without_a_hidden_axle_gain_none() {
+    let (on, off) = (site_with_lines(true), site_with_lines(false));
+    let mut checked = 0;
+    for (truck, axles) in [(Truck::two_axle(), 2), (Truck::three_axle(), 3)] {
+        for (v, noise, seed) in [(10.0, 0.0, 1), (20.0, 0.02, 2), (30.0, 0.05, 3), (15.0, 0.05, 4)]
+        {
+            let r_off = identify(&off, &truck, v, noise, seed);
+            let r_off = main_record(&r_off).expect("the truck is found");
+            let right = r_off.axle_count == axles
+                && r_off
+                    .spacings_m
+                    .iter()
+                    .zip(&truck.spacings)
+                    .all(|(a, b)| (a - b).abs() < 0.1 * b);
+            if !right {
+                continue;
+            }
+            let r_on = identify(&on, &truck, v, noise, seed);
+            let r_on = main_record(&r_on).expect("the truck is found");
+            assert_eq!(r_on.axle_count, axles, "{v} m/s, noise {noise}: {r_on:#?}");
+            let dv = (r_on.speed_mps - r_off.speed_mps).abs() / r_off.speed_mps;
+            assert!(dv < 5e-3, "{v} m/s: speed {} against {}", r_on.speed_mps, r_off.speed_mps);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 6, "only {checked} cases read right without the test");
+}
