@@ -213,3 +213,47 @@ fn accelerating_and_following_trucks_are_scored() {
         assert_eq!(v["accel_true_mps2"], c["scenario"]["accel_mps2"], "truth of {c}");
     }
 }
+
+/// The HS20 truck's light steer (35.6 kN of 320) under 10 % noise on a smooth road, lane 1,
+/// 10/20/30 m/s, four seeds: every axle found in at least 10 of the 12 runs (measured: 11, the
+/// miss at 30 m/s), the steer's spacing within 12 % where found (measured: ≤ 8.6 %). The
+/// isolated signals alone (`outer_axle_test = false` in a `--site` file) find every axle in 1
+/// of the 12; the outer-axle test on the gauges' own strains finds the steer
+/// (`identify.outer_axle_test`, `identify/NOTES.md` session 17).
+#[test]
+fn a_light_steer_axle_is_found_under_noise() {
+    let report = eval_json(
+        "steer",
+        &[
+            "--trucks",
+            "3-axle",
+            "--speeds",
+            "10,20,30",
+            "--roads",
+            "smooth",
+            "--loadings",
+            "lane1-centre",
+            "--noise",
+            "10",
+            "--no-two-trucks",
+            "--no-accel",
+            "--no-following",
+            "--seeds",
+            "4",
+        ],
+    );
+    let cases = report["case_results"].as_array().expect("case_results");
+    assert_eq!(cases.len(), 12, "three speeds, four seeds");
+    let mut found = 0;
+    for case in cases {
+        let scenario = &case["scenario"];
+        let v = &case["vehicles"][0];
+        if v["axle_count"] != 3 {
+            continue;
+        }
+        found += 1;
+        let e = v["spacing_err_pct"][0].as_f64().expect("steer spacing error");
+        assert!(e.abs() < 12.0, "{scenario}: steer spacing error {e:+.1} %");
+    }
+    assert!(found >= 10, "every axle found in {found} of 12 runs");
+}
