@@ -256,6 +256,9 @@ impl Identifier {
                     {
                         f = g;
                     }
+                    if let Some(g) = self.refine_gauge_speed(lv, &runs[lv.chain], &f, interferers) {
+                        f = g;
+                    }
                     if let Some(g) = self.refine_accel(lv.chain, &runs[lv.chain], &f, interferers) {
                         f = g;
                     }
@@ -1061,6 +1064,59 @@ impl Identifier {
         let mut h = self.fit_iso(ci, run, &all, v1)?;
         h.v_se[0] = g.v_se[0];
         Some(h)
+    }
+
+    /// The speed of the isolated fit `f` combined with a fit of the chain's gauges themselves
+    /// (`identify.gauge_speed`): the gauges' strains with the site's influence lines (Moses'
+    /// model on this girder, one load per axle, the axle count of `f`, speed and every passage
+    /// time free, the interferers held) carry each axle's timing over the whole span, not one
+    /// VSSB base. The two speeds are averaged with the inverses of their variances, each
+    /// standard error inflated by √(N/N_eff) for its residual's correlation (bounce,
+    /// roughness and the lines' error make the gauge fit's residual smooth, and it then counts
+    /// for little); the passage times are refitted on the isolated signals at that speed.
+    /// `None` (keep `f`) without the lines, when a fit fails or ends at a speed bound, or when
+    /// the two speeds differ by more than `gauge_speed_max_z` combined standard errors (one of
+    /// the fits has not found the vehicle: e.g. a constant-speed gauge fit of an accelerating
+    /// truck).
+    fn refine_gauge_speed(
+        &self,
+        lv: &LaneVehicle,
+        run: &ChainRun,
+        f: &FitResult,
+        interferers: &[VehicleModel],
+    ) -> Option<FitResult> {
+        let s = &self.settings;
+        if !s.gauge_speed {
+            return None;
+        }
+        let ci = lv.chain;
+        let ctx = &self.chains[ci];
+        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
+        let v_iso = own.v;
+        let mut all = vec![own];
+        all.extend(interferers.iter().cloned());
+        let g = self.fit_signals(ctx, basis, proj, &all, v_iso, 1, None, None)?;
+        let v_gauge = g.vehicles[0].v;
+        if s.at_speed_bound(v_gauge) {
+            return None;
+        }
+        let se = |r: &FitResult| r.v_se[0] * (r.n as f64 / r.effective_rows().max(1.0)).sqrt();
+        let (se_gauge, se_iso) = (se(&g), se(f));
+        if !(se_gauge.is_finite() && se_iso.is_finite() && se_gauge > 0.0 && se_iso > 0.0) {
+            return None;
+        }
+        if (v_gauge - v_iso).abs() > s.gauge_speed_max_z * se_gauge.hypot(se_iso) {
+            return None;
+        }
+        let (w_gauge, w_iso) = (se_gauge.powi(-2), se_iso.powi(-2));
+        let v = (v_gauge * w_gauge + v_iso * w_iso) / (w_gauge + w_iso);
+        let own = VehicleModel { v, free: true, speed_free: false, ..f.vehicles[0].clone() };
+        let mut all = vec![own];
+        all.extend(interferers.iter().cloned());
+        let mut h = self.fit_iso(ci, run, &all, v)?;
+        h.v_se[0] = (w_gauge + w_iso).powf(-0.5);
+        h.vehicles[0].taus.windows(2).all(|w| w[1] > w[0]).then_some(h)
     }
 
     /// The final fit with the vehicle's acceleration free (`identify.fit_acceleration`): its

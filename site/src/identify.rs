@@ -154,6 +154,17 @@ pub struct IdentifySettings {
     /// vehicle's largest, and the isolated fit then keeps it as plausible. Default 0.5
     /// (`identify/NOTES.md` session 17: 0.3–1.0 add no axle at noise 0; 0.3 a phantom more).
     pub outer_axle_penalty: f64,
+    /// Combine the isolated fit's speed with the speed of a fit of the chain's gauges with
+    /// the site's influence lines, each weighted by the inverse of its variance (the standard
+    /// errors inflated for the residual's correlation). Needs the site's per-channel lines of
+    /// the chain's lane; without them the isolated speed stays.
+    pub gauge_speed: bool,
+    /// The two speeds of `gauge_speed` are combined only when they differ by at most this
+    /// many of their combined standard errors; else the isolated speed stays. Default 6
+    /// (`identify/NOTES.md` session 17: 3 refused most of the corrections under noise, the
+    /// isolated fit's standard error understating its error; 10 let through a constant-speed
+    /// gauge fit of an accelerating truck far off).
+    pub gauge_speed_max_z: f64,
     /// Step of the outer-axle test's search over the extra axle's spacing (m); the best is
     /// then refined to a fifth of it.
     pub outer_axle_step_m: f64,
@@ -270,6 +281,8 @@ impl Default for IdentifySettings {
             min_relative_axle_load: 0.08,
             group_split_test: true,
             outer_axle_test: true,
+            gauge_speed: true,
+            gauge_speed_max_z: 6.0,
             outer_axle_penalty: 0.5,
             outer_axle_step_m: 1.0,
             group_max_spacing_m: None,
@@ -344,6 +357,7 @@ impl IdentifySettings {
             ("group_split_penalty", self.group_split_penalty),
             ("outer_axle_penalty", self.outer_axle_penalty),
             ("outer_axle_step_m", self.outer_axle_step_m),
+            ("gauge_speed_max_z", self.gauge_speed_max_z),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {

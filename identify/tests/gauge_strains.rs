@@ -1,6 +1,7 @@
-//! The outer-axle test (`identify.outer_axle_test`): a light steer axle that the isolated
-//! signals lose under noise is found on the chain's gauge strains with the site's influence
-//! lines, and a truck without such an axle gains none.
+//! What the chain's gauge strains with the site's influence lines add to the isolated fit: the
+//! outer-axle test (`identify.outer_axle_test`: a light steer axle that the isolated signals
+//! lose under noise is found, and a truck without such an axle gains none) and the gauge speed
+//! (`identify.gauge_speed`: the speed under noise closer to the truth).
 //!
 //! The site's per-channel lines here are the synthetic beam's closed-form moment lines times
 //! the generator's lateral share and strain scale, so they are the exact lines of the signals
@@ -18,6 +19,11 @@ const L: f64 = 20.0;
 
 /// The synthetic site with every chain gauge's line for a load in its lane.
 fn site_with_lines(outer: bool) -> Site {
+    site_with(outer, true)
+}
+
+/// As [`site_with_lines`], with the outer-axle test and the gauge speed each on or off.
+fn site_with(outer: bool, gauge_speed: bool) -> Site {
     let beam = Beam::Simple(L);
     let mut site = site(beam, &XS);
     let dx = 0.05;
@@ -39,6 +45,7 @@ fn site_with_lines(outer: bool) -> Site {
         }
     }
     site.identify.outer_axle_test = outer;
+    site.identify.gauge_speed = gauge_speed;
     site
 }
 
@@ -118,4 +125,28 @@ fn trucks_without_a_hidden_axle_gain_none() {
         }
     }
     assert!(checked >= 6, "only {checked} cases read right without the test");
+}
+
+/// Under 10 % white noise the gauge speed is closer to the truth than the isolated fit's own:
+/// the 5-axle truck at 20 m/s on the synthetic beam, six seeds, RMS speed error with the gauge
+/// speed below 40 % of the isolated fit's alone (measured: 1.5 against 8.1 %), and no run worse
+/// by more than 1 point.
+#[test]
+fn the_gauge_speed_is_closer_under_noise() {
+    let truck = Truck::five_axle();
+    let (on, off) = (site_with(true, true), site_with(true, false));
+    let (mut sq_on, mut sq_off) = (0.0, 0.0);
+    let mut line = String::new();
+    for seed in 1..=6u64 {
+        let e = |site: &Site| {
+            let out = identify(site, &truck, 20.0, 0.10, seed);
+            (main_record(&out).expect("the truck is found").speed_mps / 20.0 - 1.0) * 100.0
+        };
+        let (e_on, e_off) = (e(&on), e(&off));
+        line += &format!(" seed {seed}: {e_on:+.2} % ({e_off:+.2} %);");
+        assert!(e_on.abs() < e_off.abs() + 1.0, "{line}");
+        sq_on += e_on * e_on;
+        sq_off += e_off * e_off;
+    }
+    assert!(sq_on.sqrt() < 0.4 * sq_off.sqrt(), "gauge speed (isolated alone):{line}");
 }
