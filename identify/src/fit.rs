@@ -208,6 +208,12 @@ impl FitResult {
         let rho = self.residual_autocorrelation(1).clamp(0.0, 0.99);
         self.n as f64 * (1.0 - rho) / (1.0 + rho)
     }
+
+    /// √(N / N_eff) (N_eff from [`Self::effective_rows`], at least 1): the factor a standard
+    /// error from this fit's covariance is inflated by when the residual is correlated.
+    pub fn se_inflation(&self) -> f64 {
+        (self.n as f64 / self.effective_rows().max(1.0)).sqrt()
+    }
 }
 
 /// One axle's model columns, each zero outside its response's reach (one run per signal).

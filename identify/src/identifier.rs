@@ -64,8 +64,9 @@ struct ChainCtx {
     chain: Chain,
     iso_basis: FitBasis,
     global_basis: Option<FitBasis>,
-    /// The chain's gauges themselves with the site's influence lines of the chain's lane
-    /// (`None` without such lines): the outer-axle test's signals.
+    /// The chain's gauges themselves with the site's influence lines of the chain's lane: the
+    /// signals of the outer-axle test and the gauge speed (`None` without such lines or with
+    /// both steps off, and then no window projects on it).
     gauge_basis: Option<FitBasis>,
 }
 
@@ -126,7 +127,8 @@ impl Identifier {
             let lines = if s.use_channel_influence_lines { site_lines.clone() } else { None };
             let transfer = lines.is_none() || s.influence_lines_transfer_force;
             let iso_basis = chain.isolated_basis_with(&modes, lines.as_deref(), transfer)?;
-            let gauge_basis = site_lines.map(|l| chain.gauge_basis(l));
+            let gauge_steps = s.outer_axle_test || s.gauge_speed;
+            let gauge_basis = site_lines.filter(|_| gauge_steps).map(|l| chain.gauge_basis(l));
             let global_basis = match (&beam, s.fit_signal) {
                 (Some(b), FitSignal::IsolatedThenGlobal) => {
                     let gm = b.mode_strain_shapes(&chain.x, s.global_nuisance_modes)?;
@@ -729,8 +731,7 @@ impl Identifier {
         );
         let crop = Rows { from, to, block: self.fit_block(ctx, own.v, false) };
         let fit = |own: &VehicleModel| {
-            let mut all = vec![own.clone()];
-            all.extend(interferers.iter().cloned());
+            let all = with_interferers(own.clone(), &interferers);
             self.fit_iso_crop(ci, run, &all, own.v, crop)
         };
         let mut best = fit(&own)?;
@@ -915,8 +916,7 @@ impl Identifier {
             self.crop_for(ctx, basis, std::slice::from_ref(&own), v, s.max_axle_spacing_m, n);
         let crop = Rows { from, to, block: self.fit_block(ctx, v, false) };
         let fit = |taus: Vec<f64>| {
-            let mut all = vec![VehicleModel::fixed(v, taus)];
-            all.extend(interferers.iter().cloned());
+            let all = with_interferers(VehicleModel::fixed(v, taus), interferers);
             self.fit_signals(ctx, basis, proj, &all, v, 1, Some(crop), None)
         };
         let base = fit(veh.taus.clone())?;
@@ -952,9 +952,9 @@ impl Identifier {
                 try_at(d, &mut found);
             }
         }
-        let (_, t, g) = found?;
+        let (d, t, g) = found?;
         let amps = &g.amplitudes[0];
-        let k = if t < first { 0 } else { amps.len() - 1 };
+        let k = if d > 0.0 { 0 } else { amps.len() - 1 };
         let top = amps.iter().fold(0.0, |m: f64, a| m.max(*a));
         let rows = base.effective_rows();
         let gain = rows * (base.rss / g.rss.max(1e-300)).ln();
@@ -1042,8 +1042,7 @@ impl Identifier {
     ) -> Option<FitResult> {
         let ctx = &self.chains[ci];
         let (basis, proj) = (ctx.global_basis.as_ref()?, run.global_proj.as_ref()?);
-        let mut all = vec![f.vehicles[0].clone()];
-        all.extend(interferers.iter().cloned());
+        let all = with_interferers(f.vehicles[0].clone(), interferers);
         let g = self.fit_signals(
             ctx,
             basis,
@@ -1059,8 +1058,7 @@ impl Identifier {
             return None;
         }
         let own = VehicleModel { v: v1, free: true, speed_free: false, ..f.vehicles[0].clone() };
-        let mut all = vec![own];
-        all.extend(interferers.iter().cloned());
+        let all = with_interferers(own, interferers);
         let mut h = self.fit_iso(ci, run, &all, v1)?;
         h.v_se[0] = g.v_se[0];
         Some(h)
@@ -1094,14 +1092,13 @@ impl Identifier {
         let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
         let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
         let v_iso = own.v;
-        let mut all = vec![own];
-        all.extend(interferers.iter().cloned());
+        let all = with_interferers(own, interferers);
         let g = self.fit_signals(ctx, basis, proj, &all, v_iso, 1, None, None)?;
         let v_gauge = g.vehicles[0].v;
         if s.at_speed_bound(v_gauge) {
             return None;
         }
-        let se = |r: &FitResult| r.v_se[0] * (r.n as f64 / r.effective_rows().max(1.0)).sqrt();
+        let se = |r: &FitResult| r.v_se[0] * r.se_inflation();
         let (se_gauge, se_iso) = (se(&g), se(f));
         if !(se_gauge.is_finite() && se_iso.is_finite() && se_gauge > 0.0 && se_iso > 0.0) {
             return None;
@@ -1112,8 +1109,7 @@ impl Identifier {
         let (w_gauge, w_iso) = (se_gauge.powi(-2), se_iso.powi(-2));
         let v = (v_gauge * w_gauge + v_iso * w_iso) / (w_gauge + w_iso);
         let own = VehicleModel { v, free: true, speed_free: false, ..f.vehicles[0].clone() };
-        let mut all = vec![own];
-        all.extend(interferers.iter().cloned());
+        let all = with_interferers(own, interferers);
         let mut h = self.fit_iso(ci, run, &all, v)?;
         h.v_se[0] = (w_gauge + w_iso).powf(-0.5);
         h.vehicles[0].taus.windows(2).all(|w| w[1] > w[0]).then_some(h)
@@ -1146,13 +1142,11 @@ impl Identifier {
             t_ref,
             ..own.clone()
         };
-        let mut all = vec![start];
-        all.extend(interferers.iter().cloned());
+        let all = with_interferers(start, interferers);
         let g = self.fit_iso(ci, run, &all, own.v)?;
         // The standard error over the residual's effective rows: a misfit that is smooth in
         // time (bounce, roughness) is not credited as independent samples.
-        let inflate = (g.n as f64 / g.effective_rows().max(1.0)).sqrt();
-        let (veh, a_se) = (&g.vehicles[0], g.a_se[0] * inflate);
+        let (veh, a_se) = (&g.vehicles[0], g.a_se[0] * g.se_inflation());
         let at_bound = s.at_speed_bound(veh.v) || veh.a.abs() >= s.max_accel_mps2 * (1.0 - 1e-6);
         let significant = veh.a.abs() >= s.accel_min_z * a_se && a_se.is_finite();
         (!at_bound && significant && veh.taus.windows(2).all(|w| w[1] > w[0])).then_some(g)
@@ -1429,6 +1423,14 @@ impl Identifier {
 }
 
 /// Fitted axles grouped into reported positions: consecutive axles closer than `res` (m).
+/// `own` (vehicle 0 of a fit) followed by the fixed `interferers`.
+fn with_interferers(own: VehicleModel, interferers: &[VehicleModel]) -> Vec<VehicleModel> {
+    let mut all = Vec::with_capacity(1 + interferers.len());
+    all.push(own);
+    all.extend(interferers.iter().cloned());
+    all
+}
+
 fn group_members(veh: &VehicleModel, res: f64) -> Vec<Vec<usize>> {
     let mut out: Vec<Vec<usize>> = Vec::new();
     for i in 0..veh.taus.len() {
