@@ -257,3 +257,49 @@ fn a_light_steer_axle_is_found_under_noise() {
     }
     assert!(found >= 10, "every axle found in {found} of 12 runs");
 }
+
+/// The paper's 5-axle truck in lane 1 at 20 and 30 m/s, all four roads, noise 0/5/10 %, two
+/// seeds (48 runs, the matrix's own noise draws): under 10 % noise the isolated fit often reads
+/// the steer merged with the tandem behind it (two positions, the speed low); the split of that
+/// merged axle then moves apart by more than the VSSB resolution, and
+/// `identify.split_new_position` keeps it as a position of its own. Every position found in
+/// all 16 noise-free runs and in at least 8 of the 16 at 10 % (measured: 16 and 10; with
+/// `split_new_position = false` in a `--site` file 16 and 2; `identify/NOTES.md` session 18).
+#[test]
+fn a_steer_read_merged_with_the_tandem_is_split_off() {
+    let report = eval_json(
+        "merged-steer",
+        &[
+            "--trucks",
+            "5-axle",
+            "--speeds",
+            "20,30",
+            "--loadings",
+            "lane1-centre",
+            "--noise",
+            "0,5,10",
+            "--no-two-trucks",
+            "--no-accel",
+            "--no-following",
+            "--seeds",
+            "2",
+        ],
+    );
+    let cases = report["case_results"].as_array().expect("case_results");
+    assert_eq!(cases.len(), 48, "two speeds, four roads, three noise levels, two seeds");
+    let found = |noise: f64| {
+        let runs: Vec<_> = cases.iter().filter(|c| c["noise_pct"] == noise).collect();
+        let ok = runs
+            .iter()
+            .filter(|c| {
+                let v = &c["vehicles"][0];
+                v["found"] == true && v["axle_count"] == v["axle_count_true"]
+            })
+            .count();
+        (ok, runs.len())
+    };
+    assert_eq!(found(0.0), (16, 16), "noise-free runs with every position");
+    let (ok, n) = found(10.0);
+    assert_eq!(n, 16);
+    assert!(ok >= 8, "every position found in {ok} of {n} runs at 10 % noise");
+}

@@ -852,13 +852,34 @@ impl Identifier {
                                 })
                             })
                         });
-                        let ok = m2.len() == members.len()
-                            && !near_interferer
+                        // A split whose sub-axles the refit moves apart beyond the VSSB
+                        // resolution has found an axle of a position of its own (a steer
+                        // axle read merged with the group behind it at a wrong speed). It
+                        // is judged by the axle-count criterion over the effective rows (over
+                        // N, a rough road's 2-axle truck bought a third axle with a 30 %
+                        // speed change), or, when it lies beyond the first or last position,
+                        // by the outer-axle test's criterion on the gauges (inside the
+                        // vehicle the gauge fit buys a phantom with the groups' load misfit).
+                        let bv = &best.vehicles[0];
+                        let outside = |a: Option<&f64>, b: Option<&f64>| {
+                            a.zip(b).is_some_and(|(a, b)| (a - b).abs() * fv.v > 0.5 * res)
+                        };
+                        let beyond = outside(fv.taus.first(), bv.taus.first())
+                            || outside(fv.taus.last(), bv.taus.last());
+                        let new_position = s.split_new_position
+                            && m2.len() == members.len() + 1
+                            && self.plausible_axles(&f)
+                            && (f.criterion_with_rows(pen, best.effective_rows())
+                                < best.criterion_with_rows(pen, best.effective_rows())
+                                || (beyond && self.gauge_wins(ci, run, bv, fv, &interferers)));
+                        let same_position = m2.len() == members.len()
                             && m2[p]
                                 .iter()
                                 .all(|&k| f.amplitudes[0][k] > s.min_relative_axle_load * total)
                             && (!s.report_group_axles
-                                || self.plausible_group(fv, &f.amplitudes[0], &m2[p]))
+                                || self.plausible_group(fv, &f.amplitudes[0], &m2[p]));
+                        let ok = (same_position || new_position)
+                            && !near_interferer
                             && fv.taus.windows(2).all(|w| w[1] > w[0]);
                         if ok {
                             best = f;
@@ -960,6 +981,43 @@ impl Identifier {
         let gain = rows * (base.rss / g.rss.max(1e-300)).ln();
         let bar = pen * 2.0 * (base.n as f64 * base.block as f64).ln();
         (gain > bar && amps[k] > s.min_relative_axle_load * top).then_some(t)
+    }
+
+    /// Whether `cand`, the own vehicle of `base` with more axles (and its own speed and
+    /// passage times), beats it on the chain's gauge strains with the site's influence lines
+    /// by the outer-axle test's criterion: N_eff·ln(RSS_base/RSS_cand) above
+    /// `outer_axle_penalty` times the BIC penalty 2·ln N of each added axle's time and load,
+    /// N_eff the base fit's effective residual rows, both fits on the same rows (the crop
+    /// of `cand`), the speeds held. `false` without the lines or the outer-axle test.
+    fn gauge_wins(
+        &self,
+        ci: usize,
+        run: &ChainRun,
+        base: &VehicleModel,
+        cand: &VehicleModel,
+        interferers: &[VehicleModel],
+    ) -> bool {
+        let s = &self.settings;
+        if !s.outer_axle_test || cand.taus.len() <= base.taus.len() {
+            return false;
+        }
+        let ctx = &self.chains[ci];
+        let (Some(basis), Some(proj)) = (ctx.gauge_basis.as_ref(), run.gauge_proj.as_ref()) else {
+            return false;
+        };
+        let Some(n) = proj.first().map(Vec::len) else { return false };
+        let own = VehicleModel::fixed(cand.v, cand.taus.clone());
+        let (from, to) =
+            self.crop_for(ctx, basis, std::slice::from_ref(&own), cand.v, s.max_axle_spacing_m, n);
+        let crop = Rows { from, to, block: self.fit_block(ctx, cand.v, false) };
+        let fit = |veh: &VehicleModel| {
+            let all = with_interferers(VehicleModel::fixed(veh.v, veh.taus.clone()), interferers);
+            self.fit_signals(ctx, basis, proj, &all, veh.v, 1, Some(crop), None)
+        };
+        let (Some(b), Some(c)) = (fit(base), fit(cand)) else { return false };
+        let added = (cand.taus.len() - base.taus.len()) as f64;
+        let gain = b.effective_rows() * (b.rss / c.rss.max(1e-300)).ln();
+        gain > s.outer_axle_penalty * 2.0 * added * (b.n as f64 * b.block as f64).ln()
     }
 
     /// Whether every own axle of fit `f` is a possible axle: its load above

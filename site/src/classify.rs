@@ -39,6 +39,12 @@ pub struct ClassifySettings {
     /// its own (FHWA's class 1, a motorcycle) then stays part of its vehicle. Non-negative.
     /// Default 3 m.
     pub split_min_gap_m: f64,
+    /// Each part of a split has at least this many axle groups (a group: axles closer than
+    /// the VSSB resolution, read axle by axle or as one position). A lone tandem or tridem is
+    /// no vehicle, its steer axle is missing: a 2S3 whose tridem was read as two axles 2 m
+    /// apart (no class of a 4-axle vehicle) is not cut into a 2-axle truck and a "2-axle
+    /// vehicle" of 220 kN. At least 1. Default 2.
+    pub split_min_part_groups: usize,
 }
 
 impl Default for ClassifySettings {
@@ -49,6 +55,7 @@ impl Default for ClassifySettings {
             table_file: None,
             split_unclassified: true,
             split_min_gap_m: 3.0,
+            split_min_part_groups: 2,
         }
     }
 }
@@ -66,6 +73,12 @@ impl ClassifySettings {
             return Err(SiteError::invalid(
                 "classify.split_min_gap_m",
                 format!("must be a non-negative length, got {}", self.split_min_gap_m),
+            ));
+        }
+        if self.split_min_part_groups == 0 {
+            return Err(SiteError::invalid(
+                "classify.split_min_part_groups",
+                "must be at least 1 (a part holds at least one axle group)",
             ));
         }
         Ok(())

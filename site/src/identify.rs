@@ -142,6 +142,12 @@ pub struct IdentifySettings {
     /// Test each reported position for an unresolved group (a split into two sub-axles closer
     /// than the VSSB can separate); a group is reported at its load-weighted position (Eq. 17).
     pub group_split_test: bool,
+    /// A split whose refit (speed free) moves its sub-axle beyond the VSSB resolution from
+    /// the others has found an axle of a position of its own (a steer axle read merged with
+    /// the group behind it at a wrong speed): kept when it passes the axle-count criterion
+    /// (`order_penalty`) with plausible loads and spacings, instead of being refused as a
+    /// split that left its group. Default on.
+    pub split_new_position: bool,
     /// Before the isolated add step, test one more axle ahead of the vehicle's first or behind
     /// its last on the chain's gauge strains with the site's influence lines, which see an
     /// axle over the whole span, not over one VSSB base (a light steer axle under noise).
@@ -280,6 +286,7 @@ impl Default for IdentifySettings {
             order_penalty: 1.0,
             min_relative_axle_load: 0.08,
             group_split_test: true,
+            split_new_position: true,
             outer_axle_test: true,
             gauge_speed: true,
             gauge_speed_max_z: 6.0,

@@ -171,6 +171,7 @@ pub struct WeighStep {
     classes: Option<ClassTable>,
     split_unclassified: bool,
     split_min_gap_m: f64,
+    split_min_part_groups: usize,
 }
 
 impl WeighStep {
@@ -184,6 +185,7 @@ impl WeighStep {
             classes: class_table(site)?,
             split_unclassified: site.classify.split_unclassified,
             split_min_gap_m: site.classify.split_min_gap_m,
+            split_min_part_groups: site.classify.split_min_part_groups,
         })
     }
 
@@ -218,6 +220,7 @@ impl WeighStep {
                 &w.axle_weights_kn,
                 groups,
                 self.split_min_gap_m,
+                self.split_min_part_groups,
             )
             .and_then(|k| Some((k, split::split_axles(&a, k, next)?)));
             let Some((k, [first, second])) = parts else {

@@ -10,7 +10,8 @@
 //! which the table both classifies by their spacings, with their own weights; among several
 //! such spacings the longest (the gap between two vehicles includes both overhangs; no cut
 //! falls inside an axle group, read as one position or axle by axle, nor at a spacing below
-//! `classify.split_min_gap_m`). A vehicle some class
+//! `classify.split_min_gap_m`, nor where a part would be a lone axle group,
+//! `classify.split_min_part_groups`). A vehicle some class
 //! matches by its spacings is never split: a follower whose axle pattern, with its leader's,
 //! is a plausible vehicle stays merged (the classes cannot tell).
 //!
@@ -25,14 +26,17 @@ use bwim_weigh::{WeighFlag, WeighResult};
 
 /// Where to split a vehicle of these spacings (m), axle weights (kN) and axle group indices
 /// (one per axle, as [`AxlesRecord::axle_groups`]; empty: every axle its own group): the
-/// index of the first axle of the second vehicle, never inside a group nor at a spacing
-/// below `min_gap_m` (`classify.split_min_gap_m`: both overhangs and the gap), or `None`.
+/// index of the first axle of the second vehicle, never inside a group, nor at a spacing
+/// below `min_gap_m` (`classify.split_min_gap_m`: both overhangs and the gap), nor leaving a
+/// part of fewer than `min_groups` groups (`classify.split_min_part_groups`: a lone axle group
+/// is no vehicle, its steer axle is missing), or `None`.
 pub fn split_point(
     table: &ClassTable,
     spacings: &[f64],
     weights: &[f64],
     groups: &[u8],
     min_gap_m: f64,
+    min_groups: usize,
 ) -> Option<usize> {
     let n = weights.len();
     if n < 4 || spacings.len() + 1 != n {
@@ -42,10 +46,17 @@ pub fn split_point(
         return None;
     }
     let classified = |s: &[f64], w: &[f64]| read_by_spacings(table, s, w);
-    let between_groups = |k: usize| groups.len() != n || groups[k] != groups[k - 1];
+    let grouped = groups.len() == n;
+    let between_groups = |k: usize| !grouped || groups[k] != groups[k - 1];
+    // Groups of axles a..b (the indices are consecutive and increasing along the vehicle).
+    let group_count = |a: usize, b: usize| {
+        if grouped { usize::from(groups[b - 1].saturating_sub(groups[a])) + 1 } else { b - a }
+    };
     (2..=n - 2)
         .filter(|&k| {
             between_groups(k)
+                && group_count(0, k) >= min_groups
+                && group_count(k, n) >= min_groups
                 && spacings[k - 1] >= min_gap_m
                 && classified(&spacings[..k - 1], &weights[..k])
                 && classified(&spacings[k..], &weights[k..])
@@ -159,26 +170,26 @@ mod tests {
         let t = fhwa();
         // Two HS20s 5 m apart: six axles no class matches; split before the fourth.
         let w: Vec<f64> = HS20.iter().chain(&HS20).copied().collect();
-        assert_eq!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &[], G), Some(3));
+        assert_eq!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &[], G, 2), Some(3));
         // The same axles, the gap's two axles one group: never a cut inside it.
         let grouped = [0, 1, 2, 2, 3, 4];
-        assert_ne!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &grouped, G), Some(3));
+        assert_ne!(split_point(&t, &[4.27, 4.27, 5.0, 4.27, 4.27], &w, &grouped, G, 2), Some(3));
         // A 2-axle truck 7.9 m behind an HS20: the cut is at the 7.9 m gap, not inside a truck.
         let w2 = [35.6, 142.3, 142.3, 24.5, 49.0];
         let s2 = [4.27, 4.27, 12.0, 7.9];
-        assert_eq!(split_point(&t, &s2, &w2, &[0, 1, 2, 3, 4], G), Some(3));
+        assert_eq!(split_point(&t, &s2, &w2, &[0, 1, 2, 3, 4], G, 2), Some(3));
         // One HS20, and one 5-axle semi-trailer (class 9): nothing to split.
-        assert_eq!(split_point(&t, &[4.27, 4.27], &HS20, &[], G), None);
+        assert_eq!(split_point(&t, &[4.27, 4.27], &HS20, &[], G, 2), None);
         let semi = [50.0, 80.0, 80.0, 80.0, 80.0];
         assert_ne!(class_code(&t, &[3.0, 5.065, 1.1, 1.1], &semi, 370.0), 0);
-        assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi, &[0, 1, 2, 2, 2], G), None);
+        assert_eq!(split_point(&t, &[3.0, 5.065, 1.1, 1.1], &semi, &[0, 1, 2, 2, 2], G, 2), None);
         // A 2S3 semi with an HS20 7.5 m behind: eight axles, class 13 by the axle count alone
         // (no evidence against two vehicles), split at the gap, not inside the tridem.
         let s8 = [3.0, 5.065, 1.1, 1.1, 7.5, 4.27, 4.27];
         let w8: Vec<f64> = semi.iter().chain(&HS20).copied().collect();
         assert_eq!(class_code(&t, &s8, &w8, w8.iter().sum()), 13);
         assert!(!read_by_spacings(&t, &s8, &w8));
-        assert_eq!(split_point(&t, &s8, &w8, &[0, 1, 2, 2, 2, 3, 4, 5], G), Some(5));
+        assert_eq!(split_point(&t, &s8, &w8, &[0, 1, 2, 2, 2, 3, 4, 5], G, 2), Some(5));
         // A steer axle read as two axles 1.28 m apart ahead of a 2S3, weighed light: a
         // motorcycle (FHWA class 1: its spacing, 9 kN) and a 2S3 without its steer axle; the
         // cut spacing is below the minimum gap (both overhangs and a gap), so no split.
@@ -186,13 +197,21 @@ mod tests {
         let w6 = [4.0, 5.0, 70.0, 60.0, 60.0, 50.0];
         assert!(!read_by_spacings(&t, &s6, &w6));
         let g6 = [0, 0, 1, 2, 2, 2];
-        assert_eq!(split_point(&t, &s6, &w6, &g6, G), None);
-        assert_eq!(split_point(&t, &s6, &w6, &[0, 1, 2, 3, 3, 3], 0.0), Some(2));
+        assert_eq!(split_point(&t, &s6, &w6, &g6, G, 2), None);
+        assert_eq!(split_point(&t, &s6, &w6, &[0, 1, 2, 3, 3, 3], 0.0, 2), Some(2));
         // Weighed as a steer axle is (30 kN), the front is no motorcycle: no split at any gap.
         let w6_heavy = [12.0, 18.0, 70.0, 60.0, 60.0, 50.0];
-        assert_eq!(split_point(&t, &s6, &w6_heavy, &[0, 1, 2, 3, 3, 3], 0.0), None);
+        assert_eq!(split_point(&t, &s6, &w6_heavy, &[0, 1, 2, 3, 3, 3], 0.0, 2), None);
+        // A 2S3 whose tandem was read as one axle and its tridem as two sub-axles 2.0 m apart
+        // (beyond a tandem's 1.92 m): no 4-axle class; the cut at 5.36 m would leave a lone
+        // axle group as a "2-axle vehicle" of 220 kN, which is no vehicle.
+        let s4 = [2.98, 5.36, 2.0];
+        let w4 = [50.0, 120.0, 110.0, 110.0];
+        assert!(!read_by_spacings(&t, &s4, &w4));
+        assert_eq!(split_point(&t, &s4, &w4, &[0, 1, 2, 2], G, 1), Some(2));
+        assert_eq!(split_point(&t, &s4, &w4, &[0, 1, 2, 2], G, 2), None);
         // Lengths that do not agree: no split.
-        assert_eq!(split_point(&t, &[4.27], &w, &[], G), None);
+        assert_eq!(split_point(&t, &[4.27], &w, &[], G, 2), None);
     }
 
     #[test]
