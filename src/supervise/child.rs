@@ -79,11 +79,8 @@ impl CpuTime {
 
     /// The CPU time of the calling thread so far (`getrusage(RUSAGE_THREAD)`).
     pub fn this_thread() -> Self {
-        // SAFETY: a zeroed `rusage` is a valid value for `getrusage` to overwrite.
-        let mut r: libc::rusage = unsafe { core::mem::zeroed() };
-        // SAFETY: `r` is a valid, writable `rusage`; RUSAGE_THREAD is supported on Linux.
-        let rc = unsafe { libc::getrusage(libc::RUSAGE_THREAD, &mut r) };
-        if rc == 0 { Self::from_rusage(&r) } else { Self::default() }
+        let (user_s, system_s) = bwim_stages::cpu::this_thread();
+        CpuTime { user_s, system_s }
     }
 }
 

@@ -180,7 +180,17 @@ fn wait_ready(
 }
 
 fn report(tx: &Sender<Wake>, i: usize, r: Result<()>) {
-    let r = r.map(|()| CpuTime::this_thread()).map_err(|e| format!("{e:#}"));
+    report_with(tx, i, r.map(|()| CpuTime::default()));
+}
+
+/// Reports thread `i`'s end: its own CPU time plus `r`'s, that of the threads it started.
+fn report_with(tx: &Sender<Wake>, i: usize, r: Result<CpuTime>) {
+    let r = r
+        .map(|extra| {
+            let own = CpuTime::this_thread();
+            CpuTime { user_s: own.user_s + extra.user_s, system_s: own.system_s + extra.system_s }
+        })
+        .map_err(|e| format!("{e:#}"));
     let _ = tx.send(Wake::Thread(i, r));
 }
 
@@ -200,10 +210,12 @@ fn spawn_consumer(
             let mut on_ready = || {
                 let _ = ready.send(i);
             };
-            let r: Result<()> = match stage {
+            // The CPU time of threads the stage starts itself (identify's workers), beside
+            // this thread's own.
+            let r: Result<CpuTime> = match stage {
                 "filter" => {
                     bwim_stages::run_filter::<L>(&bus, &site, None, &settings, &mut on_ready)
-                        .map(|_| ())
+                        .map(|_| CpuTime::default())
                         .map_err(anyhow::Error::from)
                 }
                 "identify" => bwim_stages::run_identify::<L>(
@@ -213,7 +225,7 @@ fn spawn_consumer(
                     &settings,
                     &mut on_ready,
                 )
-                .map(|_| ())
+                .map(|r| CpuTime { user_s: r.worker_cpu_s.0, system_s: r.worker_cpu_s.1 })
                 .map_err(anyhow::Error::from),
                 _ => {
                     let options = bwim_stages::WeighOptions { records, ..Default::default() };
@@ -223,12 +235,12 @@ fn spawn_consumer(
                             if r.sink_failures > 0 {
                                 Err(anyhow!("{} record writes failed", r.sink_failures))
                             } else {
-                                Ok(())
+                                Ok(CpuTime::default())
                             }
                         })
                 }
             };
-            report(&tx, i, r);
+            report_with(&tx, i, r);
         })
         .with_context(|| format!("starting the {stage} thread"))
 }

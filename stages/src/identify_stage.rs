@@ -38,7 +38,7 @@ use crate::silence::{ENDED_INPUT_QUIET, Silence};
 use crate::{log_debug, log_info, log_warn};
 
 /// What the identify stage did.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct IdentifyReport {
     /// Why the loop ended.
     pub exit: Option<StageExit>,
@@ -58,6 +58,9 @@ pub struct IdentifyReport {
     pub end_of_stream: bool,
     /// Events identified on a thread of their own alongside others (`identify.stage_threads`).
     pub identified_in_parallel: u64,
+    /// CPU time of those threads (user, system; s): the stage thread's own time
+    /// (`getrusage(RUSAGE_THREAD)`) does not hold it.
+    pub worker_cpu_s: (f64, f64),
 }
 
 /// The identify stage's state.
@@ -318,20 +321,33 @@ where
             if todo.len() > 1 {
                 state.borrow_mut().report.identified_in_parallel += todo.len() as u64;
                 let st = state.borrow();
-                let st: &IdentifyState = &st;
-                std::thread::scope(|scope| {
+                let st_ref: &IdentifyState = &st;
+                let (u, s) = std::thread::scope(|scope| {
+                    let st = st_ref;
                     // The first on this thread, the others on one thread each.
                     let jobs: Vec<_> = todo[1..]
                         .iter()
-                        .map(|&(i, h, data)| (i, scope.spawn(move || st.identified(&h, data))))
+                        .map(|&(i, h, data)| {
+                            // Each worker is a new thread: its own time at the end is its work.
+                            let job = move || (st.identified(&h, data), crate::cpu::this_thread());
+                            (i, scope.spawn(job))
+                        })
                         .collect();
                     let (i0, h0, data0) = todo[0];
                     pre[i0] = Some(st.identified(&h0, data0));
+                    let mut cpu = (0.0, 0.0);
                     for (i, job) in jobs {
                         // A panic in a worker is identify's panic, as it would be one by one.
-                        pre[i] = Some(job.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+                        let (r, (u, s)) =
+                            job.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                        pre[i] = Some(r);
+                        cpu = (cpu.0 + u, cpu.1 + s);
                     }
+                    cpu
                 });
+                drop(st);
+                let report = &mut state.borrow_mut().report;
+                report.worker_cpu_s = (report.worker_cpu_s.0 + u, report.worker_cpu_s.1 + s);
             }
             for ((s, t_in), pre) in batch.iter().zip(pre) {
                 let h = *s.user_header();

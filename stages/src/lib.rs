@@ -19,6 +19,7 @@
 
 pub mod cli;
 pub mod convert;
+pub mod cpu;
 mod error;
 pub mod event_window;
 pub mod filter_stage;
