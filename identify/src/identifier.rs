@@ -926,20 +926,11 @@ impl Identifier {
             return None;
         }
         let pen = s.outer_axle_penalty;
-        let ctx = &self.chains[ci];
-        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
         let veh = &f.vehicles[0];
         let v = veh.v;
         let (first, last) = (*veh.taus.first()?, *veh.taus.last()?);
-        let n = proj.first()?.len();
-        let own = VehicleModel::fixed(v, veh.taus.clone());
-        let (from, to) =
-            self.crop_for(ctx, basis, std::slice::from_ref(&own), v, s.max_axle_spacing_m, n);
-        let crop = Rows { from, to, block: self.fit_block(ctx, v, false) };
-        let fit = |taus: Vec<f64>| {
-            let all = with_interferers(VehicleModel::fixed(v, taus), interferers);
-            self.fit_signals(ctx, basis, proj, &all, v, 1, Some(crop), None)
-        };
+        let crop = self.gauge_crop(ci, run, veh)?;
+        let fit = |taus: Vec<f64>| self.gauge_fit_held(ci, run, v, taus, interferers, crop);
         let base = fit(veh.taus.clone())?;
         // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last).
         let try_at = |d: f64, found: &mut Option<(f64, f64, FitResult)>| {
@@ -1001,23 +992,44 @@ impl Identifier {
         if !s.outer_axle_test || cand.taus.len() <= base.taus.len() {
             return false;
         }
-        let ctx = &self.chains[ci];
-        let (Some(basis), Some(proj)) = (ctx.gauge_basis.as_ref(), run.gauge_proj.as_ref()) else {
-            return false;
-        };
-        let Some(n) = proj.first().map(Vec::len) else { return false };
-        let own = VehicleModel::fixed(cand.v, cand.taus.clone());
-        let (from, to) =
-            self.crop_for(ctx, basis, std::slice::from_ref(&own), cand.v, s.max_axle_spacing_m, n);
-        let crop = Rows { from, to, block: self.fit_block(ctx, cand.v, false) };
+        let Some(crop) = self.gauge_crop(ci, run, cand) else { return false };
         let fit = |veh: &VehicleModel| {
-            let all = with_interferers(VehicleModel::fixed(veh.v, veh.taus.clone()), interferers);
-            self.fit_signals(ctx, basis, proj, &all, veh.v, 1, Some(crop), None)
+            self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop)
         };
         let (Some(b), Some(c)) = (fit(base), fit(cand)) else { return false };
         let added = (cand.taus.len() - base.taus.len()) as f64;
         let gain = b.effective_rows() * (b.rss / c.rss.max(1e-300)).ln();
         gain > s.outer_axle_penalty * 2.0 * added * (b.n as f64 * b.block as f64).ln()
+    }
+
+    /// The rows of a gauge fit of `veh` on chain `ci` (its axles' reach widened by
+    /// `max_axle_spacing_m`, block means as the isolated fit's at its speed); `None` without
+    /// the gauge basis (the site's per-channel lines of the lane).
+    fn gauge_crop(&self, ci: usize, run: &ChainRun, veh: &VehicleModel) -> Option<Rows> {
+        let ctx = &self.chains[ci];
+        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let n = proj.first()?.len();
+        let own = VehicleModel::fixed(veh.v, veh.taus.clone());
+        let margin = self.settings.max_axle_spacing_m;
+        let (from, to) = self.crop_for(ctx, basis, std::slice::from_ref(&own), veh.v, margin, n);
+        Some(Rows { from, to, block: self.fit_block(ctx, veh.v, false) })
+    }
+
+    /// The gauge fit (Moses' model on the chain's girder, one load per axle) of an own vehicle
+    /// at speed `v` and passage times `taus`, both held, with the `interferers`, on `crop`.
+    fn gauge_fit_held(
+        &self,
+        ci: usize,
+        run: &ChainRun,
+        v: f64,
+        taus: Vec<f64>,
+        interferers: &[VehicleModel],
+        crop: Rows,
+    ) -> Option<FitResult> {
+        let ctx = &self.chains[ci];
+        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let all = with_interferers(VehicleModel::fixed(v, taus), interferers);
+        self.fit_signals(ctx, basis, proj, &all, v, 1, Some(crop), None)
     }
 
     /// Whether every own axle of fit `f` is a possible axle: its load above
