@@ -55,6 +55,7 @@ impl Pwl {
     }
 
     /// Support `[first knot, last knot]` (m).
+    #[inline]
     pub fn support(&self) -> (f64, f64) {
         (self.knots[0], self.knots[self.knots.len() - 1])
     }
@@ -70,6 +71,7 @@ impl Pwl {
     }
 
     /// Segment index holding `s` (caller ensures `s` lies inside the support).
+    #[inline]
     fn segment(&self, s: f64) -> usize {
         let k = self.knots.partition_point(|&x| x <= s);
         k.saturating_sub(1).min(self.knots.len() - 2)
@@ -85,6 +87,7 @@ impl Pwl {
     }
 
     /// Value and slope at `s` on segment `k`.
+    #[inline]
     fn on_segment(&self, k: usize, s: f64) -> (f64, f64) {
         let slope = self.slopes[k];
         (self.values[k] + slope * (s - self.knots[k]), slope)
@@ -92,6 +95,7 @@ impl Pwl {
 
     /// As [`Pwl::eval`] for increasing `s` in a loop: `hint` (start at 0) keeps the segment
     /// of the last call, so a sweep costs O(1) per point instead of a binary search.
+    #[inline]
     pub fn eval_sweep(&self, s: f64, hint: &mut usize) -> (f64, f64) {
         let (a, b) = self.support();
         if !(s >= a && s <= b) {
@@ -109,6 +113,7 @@ impl Pwl {
 
     /// As [`Pwl::eval_sweep`], but returns the antiderivative F(s) = ∫ from the support's start
     /// to `s` (m·µε per unit amplitude; the whole integral beyond the support) and the value.
+    #[inline]
     pub fn integral_sweep(&self, s: f64, hint: &mut usize) -> (f64, f64) {
         let (a, b) = self.support();
         // Before the support, or NaN: nothing integrated yet.
