@@ -20,9 +20,11 @@
 //!    A sub-axle (a split of a position, or an added axle closer than the VSSB resolution to
 //!    another) is judged by its own criterion (`group_split_penalty`, over the effective rows
 //!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]), a split with the speed
-//!    held at the unsplit fit's. A group's fitted axles are reported one by one when they are
-//!    plausible (spacing, load share: `Identifier::plausible_group`), else as one position at
-//!    its Eq. 17 place.
+//!    held at the unsplit fit's. A split whose refit moves a sub-axle beyond the VSSB resolution
+//!    is a new position (`split_new_position`: the axle-count criterion over the effective
+//!    rows, or beyond the vehicle's ends the outer-axle test's on the gauges). A group's fitted
+//!    axles are reported one by one when they are plausible (spacing, load share:
+//!    `Identifier::plausible_group`), else as one position at its Eq. 17 place.
 //!    With `IsolatedThenGlobal`, the speed and times are then refined on the chain's global
 //!    strains against the 1-D beam's influence lines.
 //! 5. **Acceleration** (`fit_acceleration`): the vehicle fitted once more with a constant
