@@ -870,6 +870,7 @@ impl Identifier {
                             || outside(fv.taus.last(), bv.taus.last());
                         let new_position = s.split_new_position
                             && m2.len() == members.len() + 1
+                            && fv.taus.len() <= s.max_axles
                             && self.plausible_axles(&f)
                             && (f.criterion_with_rows(pen, best.effective_rows())
                                 < best.criterion_with_rows(pen, best.effective_rows())
