@@ -126,9 +126,9 @@ impl Identifier {
                 None => Vec::new(),
             };
             let site_lines = chain.gauge_lines(site);
-            let lines = if s.use_channel_influence_lines { site_lines.clone() } else { None };
+            let lines = site_lines.as_deref().filter(|_| s.use_channel_influence_lines);
             let transfer = lines.is_none() || s.influence_lines_transfer_force;
-            let iso_basis = chain.isolated_basis_with(&modes, lines.as_deref(), transfer)?;
+            let iso_basis = chain.isolated_basis_with(&modes, lines, transfer)?;
             let gauge_steps = s.outer_axle_test || s.gauge_speed;
             let gauge_basis = site_lines.filter(|_| gauge_steps).map(|l| chain.gauge_basis(l));
             let global_basis = match (&beam, s.fit_signal) {
@@ -778,7 +778,7 @@ impl Identifier {
         // strains, which see a light axle over the whole span instead of one VSSB base; before
         // the isolated add step (so that it does not place a sub-axle for the missing axle's
         // misfit) and after the group splits (the vehicle's speed and axles are then closer).
-        let outer = |mut best: FitResult| {
+        let add_outer = |mut best: FitResult| {
             while outer && best.vehicles[0].taus.len() < s.max_axles {
                 let Some(t_new) = self.outer_axle(ci, run, &best, &interferers) else { break };
                 let mut cand = best.vehicles[0].clone();
@@ -791,7 +791,7 @@ impl Identifier {
             }
             best
         };
-        best = outer(best);
+        best = add_outer(best);
         let n_after_outer = best.vehicles[0].taus.len();
         // Add: the residual's matched filter for one more axle. One that ends closer than the
         // VSSB resolution to another is a sub-axle of that position: it passes the group
@@ -872,8 +872,7 @@ impl Identifier {
                             && m2.len() == members.len() + 1
                             && fv.taus.len() <= s.max_axles
                             && self.plausible_axles(&f)
-                            && (f.criterion_with_rows(pen, best.effective_rows())
-                                < best.criterion_with_rows(pen, best.effective_rows())
+                            && (beats(&f, &best, pen, true)
                                 || (beyond && self.gauge_wins(ci, run, bv, fv, &interferers)));
                         let same_position = m2.len() == members.len()
                             && m2[p]
@@ -902,7 +901,7 @@ impl Identifier {
         // position of its own unless it falls within the VSSB resolution of the first or last.
         let n_axles = best.vehicles[0].taus.len();
         if n_axles != n_after_outer {
-            best = outer(best);
+            best = add_outer(best);
             if best.vehicles[0].taus.len() > n_axles {
                 members = group_members(&best.vehicles[0], res);
             }
@@ -928,7 +927,6 @@ impl Identifier {
         if !s.outer_axle_test {
             return None;
         }
-        let pen = s.outer_axle_penalty;
         let veh = &f.vehicles[0];
         let v = veh.v;
         let (first, last) = (*veh.taus.first()?, *veh.taus.last()?);
@@ -971,18 +969,25 @@ impl Identifier {
         let amps = &g.amplitudes[0];
         let k = if d > 0.0 { 0 } else { amps.len() - 1 };
         let top = amps.iter().fold(0.0, |m: f64, a| m.max(*a));
-        let rows = base.effective_rows();
-        let gain = rows * (base.rss / g.rss.max(1e-300)).ln();
-        let bar = pen * 2.0 * (base.n as f64 * base.block as f64).ln();
-        (gain > bar && amps[k] > s.min_relative_axle_load * top).then_some(t)
+        (self.gauge_gain_passes(&base, &g, 1) && amps[k] > s.min_relative_axle_load * top)
+            .then_some(t)
+    }
+
+    /// The outer-axle test's criterion between two gauge fits on the same rows, `cand` with
+    /// `added` more axles than `base`: N_eff·ln(RSS_base/RSS_cand) above `outer_axle_penalty`
+    /// times the BIC penalty 2·ln N of each added axle's time and load (N_eff the base fit's
+    /// effective residual rows, N its samples).
+    fn gauge_gain_passes(&self, base: &FitResult, cand: &FitResult, added: usize) -> bool {
+        let gain = base.effective_rows() * (base.rss / cand.rss.max(1e-300)).ln();
+        let bar = 2.0 * added as f64 * (base.n as f64 * base.block as f64).ln();
+        gain > self.settings.outer_axle_penalty * bar
     }
 
     /// Whether `cand`, the own vehicle of `base` with more axles (and its own speed and
     /// passage times), beats it on the chain's gauge strains with the site's influence lines
-    /// by the outer-axle test's criterion: N_eff·ln(RSS_base/RSS_cand) above
-    /// `outer_axle_penalty` times the BIC penalty 2·ln N of each added axle's time and load,
-    /// N_eff the base fit's effective residual rows, both fits on the same rows (the crop
-    /// of `cand`), the speeds held. `false` without the lines or the outer-axle test.
+    /// by the outer-axle test's criterion ([`Self::gauge_gain_passes`]), both fits on the same
+    /// rows (the crop of `cand`), the speeds held. `false` without the lines or the outer-axle
+    /// test.
     fn gauge_wins(
         &self,
         ci: usize,
@@ -1000,9 +1005,7 @@ impl Identifier {
             self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop)
         };
         let (Some(b), Some(c)) = (fit(base), fit(cand)) else { return false };
-        let added = (cand.taus.len() - base.taus.len()) as f64;
-        let gain = b.effective_rows() * (b.rss / c.rss.max(1e-300)).ln();
-        gain > s.outer_axle_penalty * 2.0 * added * (b.n as f64 * b.block as f64).ln()
+        self.gauge_gain_passes(&b, &c, cand.taus.len() - base.taus.len())
     }
 
     /// The rows of a gauge fit of `veh` on chain `ci` (its axles' reach widened by
@@ -1051,9 +1054,7 @@ impl Identifier {
     /// residual rows with `group_split_effective_rows`.
     fn split_wins(&self, split: &FitResult, base: &FitResult) -> bool {
         let s = &self.settings;
-        let rows = if s.group_split_effective_rows { base.effective_rows() } else { base.n as f64 };
-        split.criterion_with_rows(s.group_split_penalty, rows)
-            < base.criterion_with_rows(s.group_split_penalty, rows)
+        beats(split, base, s.group_split_penalty, s.group_split_effective_rows)
     }
 
     /// Spacing below which consecutive axles are one reported position (m).
@@ -1495,7 +1496,14 @@ impl Identifier {
     }
 }
 
-/// Fitted axles grouped into reported positions: consecutive axles closer than `res` (m).
+/// Whether fit `cand` has a lower criterion than `base` at `penalty`
+/// ([`FitResult::criterion_with_rows`]), the likelihood over `base`'s effective residual rows
+/// when `effective_rows`, else over its N rows.
+fn beats(cand: &FitResult, base: &FitResult, penalty: f64, effective_rows: bool) -> bool {
+    let rows = if effective_rows { base.effective_rows() } else { base.n as f64 };
+    cand.criterion_with_rows(penalty, rows) < base.criterion_with_rows(penalty, rows)
+}
+
 /// `own` (vehicle 0 of a fit) followed by the fixed `interferers`.
 fn with_interferers(own: VehicleModel, interferers: &[VehicleModel]) -> Vec<VehicleModel> {
     let mut all = Vec::with_capacity(1 + interferers.len());
@@ -1504,6 +1512,7 @@ fn with_interferers(own: VehicleModel, interferers: &[VehicleModel]) -> Vec<Vehi
     all
 }
 
+/// Fitted axles grouped into reported positions: consecutive axles closer than `res` (m).
 fn group_members(veh: &VehicleModel, res: f64) -> Vec<Vec<usize>> {
     let mut out: Vec<Vec<usize>> = Vec::new();
     for i in 0..veh.taus.len() {

@@ -96,8 +96,8 @@ fn a_light_steer_axle_lost_under_noise_is_found_on_the_gauge_strains() {
 }
 
 /// Wherever the isolated fit alone reads the truck right (its axles, spacings within 10 %), the
-/// outer-axle test keeps it
-/// (it adds no axle where none is hidden), and the speed stays the same within 0.5 %.
+/// outer-axle test keeps it (it adds no axle where none is hidden), and the speed stays the
+/// same within 0.5 %.
 #[test]
 fn trucks_without_a_hidden_axle_gain_none() {
     let (on, off) = (site_with_lines(true), site_with_lines(false));

@@ -144,9 +144,13 @@ pub struct IdentifySettings {
     pub group_split_test: bool,
     /// A split whose refit (speed free) moves its sub-axle beyond the VSSB resolution from
     /// the others has found an axle of a position of its own (a steer axle read merged with
-    /// the group behind it at a wrong speed): kept when it passes the axle-count criterion
-    /// (`order_penalty`) with plausible loads and spacings, instead of being refused as a
-    /// split that left its group. Default on.
+    /// the group behind it at a wrong speed): kept, instead of being refused as a split that
+    /// left its group, when its loads and spacings are plausible, the vehicle stays within
+    /// `max_axles`, and it passes the axle-count criterion (`order_penalty`) with the
+    /// likelihood over the effective residual rows (as `group_split_effective_rows`) or, for
+    /// a new position ahead of the first or behind the last, the outer-axle test's criterion
+    /// on the gauges (`outer_axle_penalty`; needs `outer_axle_test` and the site's
+    /// per-channel lines). Default on (`identify/NOTES.md` session 18).
     pub split_new_position: bool,
     /// Before the isolated add step, test one more axle ahead of the vehicle's first or behind
     /// its last on the chain's gauge strains with the site's influence lines, which see an

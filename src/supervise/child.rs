@@ -64,8 +64,8 @@ impl CpuTime {
     }
 
     fn from_rusage(r: &libc::rusage) -> Self {
-        let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-        CpuTime { user_s: tv(r.ru_utime), system_s: tv(r.ru_stime) }
+        let (user_s, system_s) = bwim_stages::cpu::rusage_seconds(r);
+        CpuTime { user_s, system_s }
     }
 
     /// The CPU time of this process so far, all threads (`getrusage(RUSAGE_SELF)`).

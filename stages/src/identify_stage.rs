@@ -320,34 +320,36 @@ where
                 .collect();
             if todo.len() > 1 {
                 state.borrow_mut().report.identified_in_parallel += todo.len() as u64;
-                let st = state.borrow();
-                let st_ref: &IdentifyState = &st;
-                let (u, s) = std::thread::scope(|scope| {
-                    let st = st_ref;
+                let (user, system) = {
+                    let st = state.borrow();
+                    let st: &IdentifyState = &st;
                     // The first on this thread, the others on one thread each.
-                    let jobs: Vec<_> = todo[1..]
-                        .iter()
-                        .map(|&(i, h, data)| {
-                            // Each worker is a new thread: its own time at the end is its work.
-                            let job = move || (st.identified(&h, data), crate::cpu::this_thread());
-                            (i, scope.spawn(job))
-                        })
-                        .collect();
-                    let (i0, h0, data0) = todo[0];
-                    pre[i0] = Some(st.identified(&h0, data0));
-                    let mut cpu = (0.0, 0.0);
-                    for (i, job) in jobs {
-                        // A panic in a worker is identify's panic, as it would be one by one.
-                        let (r, (u, s)) =
-                            job.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-                        pre[i] = Some(r);
-                        cpu = (cpu.0 + u, cpu.1 + s);
-                    }
-                    cpu
-                });
-                drop(st);
+                    std::thread::scope(|scope| {
+                        let jobs: Vec<_> = todo[1..]
+                            .iter()
+                            .map(|&(i, h, data)| {
+                                // A new thread each: its own time at the end is its work.
+                                let job =
+                                    move || (st.identified(&h, data), crate::cpu::this_thread());
+                                (i, scope.spawn(job))
+                            })
+                            .collect();
+                        let (i0, h0, data0) = todo[0];
+                        pre[i0] = Some(st.identified(&h0, data0));
+                        let mut cpu = (0.0, 0.0);
+                        for (i, job) in jobs {
+                            // A panic in a worker is identify's panic, as it would be one by one.
+                            let (r, (user, system)) =
+                                job.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                            pre[i] = Some(r);
+                            cpu = (cpu.0 + user, cpu.1 + system);
+                        }
+                        cpu
+                    })
+                };
                 let report = &mut state.borrow_mut().report;
-                report.worker_cpu_s = (report.worker_cpu_s.0 + u, report.worker_cpu_s.1 + s);
+                report.worker_cpu_s.0 += user;
+                report.worker_cpu_s.1 += system;
             }
             for ((s, t_in), pre) in batch.iter().zip(pre) {
                 let h = *s.user_header();
