@@ -106,6 +106,14 @@ pub struct WeighSettings {
     pub min_crossing_fraction: f64,
     /// Ordinate spacing of theoretical influence lines (m, default 0.05).
     pub theoretical_dx_m: f64,
+    /// Weigh a lane whose weighing sum has no influence line (none inline, none in
+    /// `influence_line_file`, no per-channel lines for all its weighing channels) with the
+    /// theoretical line of the bridge description (1-D beam over the site's spans and
+    /// supports, `bridge.section` needed; `bwim_weigh::theoretical_influence_line`) instead
+    /// of failing every vehicle of that lane (default true). A calibration
+    /// (`bwim calibrate`) is still what makes weights right on a real bridge: the weigh stage
+    /// says at start which lanes weigh with the theoretical line.
+    pub theoretical_fallback: bool,
     /// Ordinate spacing of calibrated influence lines (m, default 0.1; rounded down so that
     /// the bridge length is a whole number of spacings).
     pub calibration_dx_m: f64,
@@ -138,6 +146,7 @@ impl Default for WeighSettings {
             max_residual_rms_microstrain: None,
             min_crossing_fraction: 0.9,
             theoretical_dx_m: 0.05,
+            theoretical_fallback: true,
             calibration_dx_m: 0.1,
             calibration_smoothness: 1e-4,
             calibration_pin_supports: true,

@@ -33,8 +33,22 @@ pub struct Args {
 /// Runs `bwim plot`.
 pub fn run(args: &Args) -> Result<()> {
     bwim::plot::ImageFormat::from_path(&args.out)?;
-    let site = bwim_site::load(&args.site)
+    let mut site = bwim_site::load(&args.site)
         .with_context(|| format!("reading site {}", args.site.display()))?;
+    // The lines the weigh stage would use: a lane the site has no line for is drawn with the
+    // theoretical one (`weigh.theoretical_fallback`), as it is weighed.
+    let (lines, fallbacks) = bwim_weigh::lines_with_fallback(&site)
+        .with_context(|| format!("the influence lines of site {}", args.site.display()))?;
+    for f in &fallbacks {
+        match &f.outcome {
+            Ok(()) => eprintln!(
+                "bwim plot: lane {}: no influence line in the site, weighed with the theoretical one",
+                f.lane
+            ),
+            Err(e) => eprintln!("bwim plot: lane {}: no influence line ({e})", f.lane),
+        }
+    }
+    site.weigh.influence_lines = lines;
     let rec = SiteRecording::open(&args.recording, &site)?;
     let event = events::nth_event(&site, &rec, args.event)?;
     let analysis = EventAnalysis::new(&site, event);

@@ -189,6 +189,12 @@ impl WeighStep {
         })
     }
 
+    /// The lanes weighed with the theoretical line, or that cannot be weighed
+    /// ([`Weigher::fallbacks`]).
+    pub fn fallbacks(&self) -> &[bwim_weigh::Fallback] {
+        self.weigher.fallbacks()
+    }
+
     /// The class code of a weighed vehicle (0: unclassified, or no table), and a flag when
     /// the reading is doubtful: an unresolved axle group counts as one axle here.
     fn classify(&self, spacings: &[f64], weights: &[f64], gvw: f64, groups: bool) -> (u32, bool) {

@@ -143,8 +143,24 @@ impl WeighState {
         if options.max_pending == 0 {
             options.max_pending = DEFAULT_MAX_PENDING;
         }
+        let step = WeighStep::new(site)?;
+        for f in step.fallbacks() {
+            match &f.outcome {
+                Ok(()) => log_warn!(
+                    "lane {}: no influence line for its weighing sum in the site: weighing with \
+                     the theoretical line of the bridge description (calibrate with `bwim \
+                     calibrate` for right weights)",
+                    f.lane
+                ),
+                Err(e) => log_error!(
+                    "lane {}: no influence line for its weighing sum in the site, and no \
+                     theoretical one ({e}): its vehicles cannot be weighed",
+                    f.lane
+                ),
+            }
+        }
         Ok(WeighState {
-            step: WeighStep::new(site)?,
+            step,
             channels: site.channels.len(),
             events: BTreeMap::new(),
             axles: BTreeMap::new(),

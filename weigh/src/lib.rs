@@ -27,7 +27,7 @@ mod trajectory;
 pub use calibrate::{CalibrationRun, calibrate};
 pub use error::WeighError;
 pub use influence::IlTable;
-pub use moses::{SignalsUsed, WeighFlag, WeighResult, Weigher};
+pub use moses::{Fallback, SignalsUsed, WeighFlag, WeighResult, Weigher, lines_with_fallback};
 pub use nnls::{NnlsSolution, nnls};
 pub use signal::Window;
 pub use stats::{normal_cdf, student_t_cdf, student_t_quantile};

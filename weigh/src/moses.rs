@@ -118,6 +118,45 @@ pub struct Weigher {
     site: Site,
     settings: WeighSettings,
     ils: IlSet,
+    fallbacks: Vec<Fallback>,
+}
+
+/// A lane whose weighing sum had no influence line when the weigher was made from the site
+/// (`weigh.theoretical_fallback`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fallback {
+    /// Lane id.
+    pub lane: u32,
+    /// `Ok`: it weighs with the theoretical line of the bridge description; `Err`: why there
+    /// is none (its vehicles cannot be weighed).
+    pub outcome: Result<(), String>,
+}
+
+/// The influence lines a weigher made from `site` uses: the site's own
+/// (`weigh.influence_lines`, with its influence-line file's) and, when
+/// `weigh.theoretical_fallback` is on, the theoretical line of the bridge description for each
+/// lane whose weighing sum they do not describe; with each such lane's [`Fallback`].
+pub fn lines_with_fallback(site: &Site) -> Result<(Vec<InfluenceLine>, Vec<Fallback>), WeighError> {
+    let mut lines = site.weigh.influence_lines.clone();
+    let mut fallbacks = Vec::new();
+    if site.weigh.theoretical_fallback {
+        let given = IlSet::new(site, &lines, site.weigh.interpolation)?;
+        for lane in &site.lanes {
+            let sum = SignalDef::lane_sum(site, lane.id)?;
+            if given.response(site, &sum, lane.id).is_some() {
+                continue;
+            }
+            let outcome = match crate::theoretical_influence_line(site, lane.id) {
+                Ok(il) => {
+                    lines.push(il);
+                    Ok(())
+                }
+                Err(e) => Err(e.to_string()),
+            };
+            fallbacks.push(Fallback { lane: lane.id, outcome });
+        }
+    }
+    Ok((lines, fallbacks))
 }
 
 /// The signals of a solve and each one's response to each involved lane.
@@ -139,12 +178,23 @@ impl Weigher {
     pub fn new(site: &Site, lines: &[InfluenceLine]) -> Result<Self, WeighError> {
         let settings = site.weigh.clone();
         let ils = IlSet::new(site, lines, settings.interpolation)?;
-        Ok(Weigher { site: site.clone(), settings, ils })
+        Ok(Weigher { site: site.clone(), settings, ils, fallbacks: Vec::new() })
     }
 
-    /// A weigher with the site's own `weigh.influence_lines`.
+    /// A weigher with the site's own `weigh.influence_lines` and, for a lane whose weighing
+    /// sum they do not describe, the theoretical line of the bridge description when
+    /// `weigh.theoretical_fallback` is on ([`Weigher::fallbacks`] says which).
     pub fn from_site(site: &Site) -> Result<Self, WeighError> {
-        Weigher::new(site, &site.weigh.influence_lines)
+        let (lines, fallbacks) = lines_with_fallback(site)?;
+        let mut w = Weigher::new(site, &lines)?;
+        w.fallbacks = fallbacks;
+        Ok(w)
+    }
+
+    /// The lanes [`Weigher::from_site`] found without an influence line for their weighing
+    /// sum, and whether the theoretical line took its place.
+    pub fn fallbacks(&self) -> &[Fallback] {
+        &self.fallbacks
     }
 
     /// The settings in use.

@@ -328,3 +328,44 @@ fn a_long_window_of_many_vehicles_solves_as_the_dense_least_squares() {
         assert!(rel(v.gvw_kn, w.iter().sum()) < 0.01, "gvw {}", v.gvw_kn);
     }
 }
+
+#[test]
+fn a_site_without_lines_weighs_with_the_theoretical_line_and_says_so() {
+    // The signals from per-channel lines whose sum is the theoretical line: the site itself
+    // names no line, so `from_site` must take the theoretical one for both lanes.
+    let s = site();
+    assert!(s.weigh.influence_lines.is_empty() && s.weigh.theoretical_fallback);
+    let ils = lines(&s, true);
+    let v = truck(2, 0.5, 20.0);
+    let data = window(&s, &ils, &[(v.clone(), WEIGHTS.to_vec())], N);
+    let w = Weigher::from_site(&s).unwrap();
+    let lanes: Vec<(u32, bool)> =
+        w.fallbacks().iter().map(|f| (f.lane, f.outcome.is_ok())).collect();
+    assert_eq!(lanes, [(1, true), (2, true)]);
+    let r =
+        &w.weigh(&Window::new(&data, 10, FS).unwrap(), std::slice::from_ref(&v), None).unwrap()[0];
+    for (a, b) in r.axle_weights_kn.iter().zip(WEIGHTS) {
+        assert!(rel(*a, b) < 1e-9, "{a} vs {b}");
+    }
+
+    // A lane the site describes is not replaced; without a section there is no theory, and
+    // the lane's vehicles fail naming the missing line.
+    let mut one = s.clone();
+    one.weigh.influence_lines = ils.iter().filter(|l| l.lane == 1).cloned().collect();
+    one.bridge.section = None;
+    let w = Weigher::from_site(&one).unwrap();
+    assert_eq!(w.fallbacks().len(), 1);
+    assert_eq!(w.fallbacks()[0].lane, 2);
+    let why = w.fallbacks()[0].outcome.clone().unwrap_err();
+    assert!(why.contains("section"), "{why}");
+    let e =
+        w.weigh(&Window::new(&data, 10, FS).unwrap(), std::slice::from_ref(&v), None).unwrap_err();
+    assert!(matches!(e, WeighError::MissingInfluenceLine { lane: 2, .. }), "{e}");
+
+    // Off: no fallback at all.
+    let mut off = s.clone();
+    off.weigh.theoretical_fallback = false;
+    let w = Weigher::from_site(&off).unwrap();
+    assert!(w.fallbacks().is_empty());
+    assert!(w.weigh(&Window::new(&data, 10, FS).unwrap(), &[v], None).is_err());
+}
