@@ -239,3 +239,49 @@ fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
     assert_eq!(prepared2.filtered, prepared.filtered);
     assert_eq!(step.weigh(&prepared2, &mut axles.clone()).expect("weighed"), records);
 }
+
+/// A weighing that cannot be done loses no vehicle: on the built-in site stripped of its
+/// influence lines and of the girder section (no theoretical line either), the truck is
+/// recorded as identified, unweighed (NaN), flagged `weigh_failed` with the reason; with the
+/// section back, the theoretical line weighs it (`weigh.theoretical_fallback`).
+#[test]
+fn a_failed_weighing_records_the_vehicles_unweighed() {
+    use bwim_filter::EventDetector;
+    use bwim_stages::event_window::EventView;
+    use bwim_stages::process::{EventStages, IdentifyStep, WEIGH_FAILED, WeighStep};
+    let (site, bridge) = site();
+    let samples = simulate(&site, &bridge, 1, 3);
+    let mut detector = EventDetector::new(&site).expect("detector");
+    let mut events = Vec::new();
+    detector.push_block(0, &samples, &mut events).expect("detect");
+    detector.flush(&mut events);
+    let event = events.iter().find(|e| e.len > 0).expect("an event");
+    let (h, data) = EventStages::new(&site).expect("stages").wire_event(event);
+    let view = EventView::new(&h, &data, site.channels.len()).expect("view");
+    let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
+    assert!(err.is_none(), "{err:?}");
+    let identified = WeighStep::new(&site).expect("weigh");
+    let full = identified.weigh(&identified.prepare(&view), &mut axles.clone()).expect("weighed");
+    assert!(!full.is_empty() && full.iter().all(|r| r.gvw_kn.is_finite()), "{full:?}");
+
+    let mut bare = site.clone();
+    bare.weigh.influence_lines.clear();
+    bare.bridge.section = None;
+    let step = WeighStep::new(&bare).expect("weigh");
+    assert!(step.fallbacks().iter().all(|f| f.outcome.is_err()), "{:?}", step.fallbacks());
+    let records = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("recorded");
+    assert_eq!(records.len(), full.len(), "every vehicle recorded");
+    for (r, f) in records.iter().zip(&full) {
+        assert!(r.gvw_kn.is_nan() && r.axle_weights_kn.iter().all(|w| w.is_nan()), "{r:?}");
+        assert_eq!((r.speed_mps, &r.spacings_m, r.lane), (f.speed_mps, &f.spacings_m, f.lane));
+        let flag = r.flags.iter().find(|t| t.starts_with(WEIGH_FAILED)).expect("flagged");
+        assert!(flag.contains("no influence line"), "{flag}");
+    }
+
+    let mut theory = bare.clone();
+    theory.bridge.section = site.bridge.section;
+    let step = WeighStep::new(&theory).expect("weigh");
+    let records = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
+    assert!(records.iter().all(|r| r.gvw_kn.is_finite() && r.gvw_kn > 0.0), "{records:?}");
+    assert!(records.iter().all(|r| !r.flags.iter().any(|t| t.starts_with(WEIGH_FAILED))));
+}

@@ -351,8 +351,9 @@ pub fn score<'a>(
             s.spacings_m = equivalent.windows(2).map(|w| w[1].0 - w[0].0).collect();
             s.axle_count = Some(equivalent.len());
             s.axles = Some(r.axle_count);
-            s.gvw_kn = Some(r.gvw_kn);
-            s.gvw_err_pct = Some(pct(r.gvw_kn, t.gvw_kn));
+            // An unweighed vehicle (`weigh_failed`: NaN weights) is found but not weighed.
+            s.gvw_kn = Some(r.gvw_kn).filter(|g| g.is_finite());
+            s.gvw_err_pct = s.gvw_kn.map(|g| pct(g, t.gvw_kn));
             s.flags = r.flags.clone();
             s.class_code = Some(r.class_code);
             s.accel_mps2 = Some(r.accel_mps2);
@@ -364,14 +365,16 @@ pub fn score<'a>(
                     .filter_map(|k| Some((r.spacings_m.get(k)? - t.spacings_m[k]).abs()))
                     .collect();
             }
-            if equivalent.len() == groups.len() {
-                s.spacing_err_pct =
-                    s.spacings_m.iter().zip(&spacings_true).map(|(a, b)| pct(*a, *b)).collect();
+            if equivalent.len() == groups.len() && s.gvw_kn.is_some() {
                 s.position_weights = groups
                     .iter()
                     .zip(&equivalent)
                     .map(|(g, (_, w))| (g.load_kn, *w, pct(*w, g.load_kn), g.axles.len() > 1))
                     .collect();
+            }
+            if equivalent.len() == groups.len() {
+                s.spacing_err_pct =
+                    s.spacings_m.iter().zip(&spacings_true).map(|(a, b)| pct(*a, *b)).collect();
             }
         }
         scores.push(s);

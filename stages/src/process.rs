@@ -282,32 +282,43 @@ impl WeighStep {
             return Ok(Vec::new());
         }
         let h = &event.header;
-        let kept = event.filtered.as_ref().map_err(Clone::clone)?;
-        // The whole window again, for the weigher's channel indices: the weighed channels
-        // low-passed, the others (never read) zero.
-        let n = h.samples as usize;
-        if kept.len() != n * self.channels.len() {
-            return Err(format!(
-                "event {}: {} low-passed values for {} weighed channels × {n} samples",
-                h.event_id,
-                kept.len(),
-                self.channels.len()
-            ));
-        }
-        let mut filtered = vec![0.0f64; n * self.site_channels];
-        for (k, &c) in self.channels.iter().enumerate() {
-            for (o, &v) in filtered[c * n..(c + 1) * n].iter_mut().zip(&kept[k * n..(k + 1) * n]) {
-                *o = f64::from(v);
-            }
-        }
         let fs = h.sample_rate_hz;
-        let input: Vec<_> = vehicles.iter().map(|a| weigh_axles(a, h.first_sample, fs)).collect();
-        let weights = (|| -> Result<_, PipelineError> {
-            let w = WeighWindow::new(&filtered, self.site_channels, fs)?;
-            Ok(self.weigher.weigh(&w, &input, None)?)
-        })()
-        .map_err(|e| e.to_string())?;
-        let parts = self.split(axles, vehicles, weights);
+        let weighed = (|| -> Result<Vec<WeighResult>, String> {
+            let kept = event.filtered.as_ref().map_err(Clone::clone)?;
+            // The whole window again, for the weigher's channel indices: the weighed channels
+            // low-passed, the others (never read) zero.
+            let n = h.samples as usize;
+            if kept.len() != n * self.channels.len() {
+                return Err(format!(
+                    "event {}: {} low-passed values for {} weighed channels × {n} samples",
+                    h.event_id,
+                    kept.len(),
+                    self.channels.len()
+                ));
+            }
+            let mut filtered = vec![0.0f64; n * self.site_channels];
+            for (k, &c) in self.channels.iter().enumerate() {
+                for (o, &v) in
+                    filtered[c * n..(c + 1) * n].iter_mut().zip(&kept[k * n..(k + 1) * n])
+                {
+                    *o = f64::from(v);
+                }
+            }
+            let input: Vec<_> =
+                vehicles.iter().map(|a| weigh_axles(a, h.first_sample, fs)).collect();
+            let w = WeighWindow::new(&filtered, self.site_channels, fs)
+                .map_err(|e| PipelineError::from(e).to_string())?;
+            self.weigher.weigh(&w, &input, None).map_err(|e| PipelineError::from(e).to_string())
+        })();
+        // A weighing that fails loses no vehicle: each is recorded as identified, without
+        // weights (NaN), flagged with the reason.
+        let (parts, failure) = match weighed {
+            Ok(weights) => (self.split(axles, vehicles, weights), None),
+            Err(e) => {
+                let unweighed = vehicles.into_iter().map(|a| (a, unweighed(&a), None)).collect();
+                (unweighed, Some(e))
+            }
+        };
         let flags_event: Vec<String> = EVENT_FLAG_TEXT
             .iter()
             .filter(|(bit, _)| h.flags & bit != 0)
@@ -317,6 +328,11 @@ impl WeighStep {
             .into_iter()
             .map(|(a, w, cut)| {
                 let mut flags = flags_event.clone();
+                if let Some(e) = &failure {
+                    flags.push(format!(
+                        "{WEIGH_FAILED}: {e} (speed, axles and spacings as identified; no weights)"
+                    ));
+                }
                 flags.extend(w.flags.iter().map(flag_text));
                 if let Some(Cut { axles, spacing_m }) = cut {
                     flags.push(format!(
@@ -397,6 +413,27 @@ impl WeighStep {
                 }
             })
             .collect())
+    }
+}
+
+/// First word of the flag of a vehicle whose weighing failed ([`WeighStep::weigh`]).
+pub const WEIGH_FAILED: &str = "weigh_failed";
+
+/// The weighing of a vehicle that could not be weighed: every weight NaN, no flags.
+fn unweighed(a: &AxlesRecord) -> WeighResult {
+    let n = (a.axle_count as usize).min(MAX_AXLES);
+    let groups = usize::from(a.axle_groups[..n].iter().copied().max().map_or(0, |g| g + 1));
+    WeighResult {
+        lane: a.lane,
+        axle_weights_kn: vec![f64::NAN; n],
+        group_weights_kn: vec![f64::NAN; groups.max(usize::from(n > 0))],
+        gvw_kn: f64::NAN,
+        residual_rms_microstrain: f64::NAN,
+        reduced_chi2: None,
+        noise_std_microstrain: None,
+        condition_number: f64::NAN,
+        signals: bwim_weigh::SignalsUsed::Sum,
+        flags: Vec::new(),
     }
 }
 

@@ -13,7 +13,8 @@
 //!   when the join completed, weigh `out` = just before the send; sink `in`/`out` around the
 //!   sink writes (not on the wire: the record is published first).
 //! - Events without vehicle and failed weighings are logged and counted
-//!   ([`WeighReport::events_without_vehicle`], [`WeighReport::weigh_failures`]), and an
+//!   ([`WeighReport::events_without_vehicle`], [`WeighReport::weigh_failures`]; the vehicles
+//!   of a failed weighing are still recorded, unweighed and flagged `weigh_failed`), and an
 //!   `EVENT_DONE` marker goes out on **vehicle** so every event id is accounted for; a join
 //!   that never completes is given up after `max_pending` newer entries, or left at the end of
 //!   stream: an event without axles becomes a `GAP` record (reason `NOT_IDENTIFIED`, also
@@ -86,7 +87,8 @@ pub struct WeighReport {
     pub vehicles: u64,
     /// Events for which identification gave no vehicle.
     pub events_without_vehicle: u64,
-    /// Events whose weighing failed.
+    /// Events whose weighing failed (their vehicles recorded unweighed, or none recorded when
+    /// the failure came before the weighing).
     pub weigh_failures: u64,
     /// Joins given up or left at end of stream (event or axles missing).
     pub incomplete_joins: u64,
@@ -273,6 +275,13 @@ impl WeighState {
         axles.sort_by_key(|a| a.vehicle_index);
         match self.step.weigh(&event, &mut axles) {
             Ok(records) if !records.is_empty() => {
+                let failed = records.iter().flat_map(|r| &r.flags).find(|f| {
+                    f.strip_prefix(crate::process::WEIGH_FAILED).is_some_and(|t| t.starts_with(':'))
+                });
+                if let Some(f) = failed {
+                    self.report.weigh_failures += 1;
+                    log_warn!("event {id}: its vehicles are recorded unweighed: {f}");
+                }
                 self.emit(&event.header, &axles, records, t_in, out);
                 return;
             }
