@@ -185,22 +185,27 @@ fn stage_threads_give_the_pipelines_records() {
     bwim_bus::leftovers::remove(&prefix);
 }
 
+/// The first event of one simulated truck (seed 3), as the filter stage publishes it.
+fn one_truck_event(site: &Site, bridge: &BridgeModel) -> (bwim_bus::EventHeader, Vec<f32>) {
+    let samples = simulate(site, bridge, 1, 3);
+    let mut detector = bwim_filter::EventDetector::new(site).expect("detector");
+    let mut events = Vec::new();
+    detector.push_block(0, &samples, &mut events).expect("detect");
+    detector.flush(&mut events);
+    let event = events.iter().find(|e| e.len > 0).expect("an event");
+    bwim_stages::process::EventStages::new(site).expect("stages").wire_event(event)
+}
+
 /// The weigh step low-passes and keeps only the channels the weighing reads (every lane's
 /// `weigh_channels`): the same values as the whole window low-passed, and a change in any
 /// other channel changes nothing of the weighing.
 #[test]
 fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
-    use bwim_filter::{EventDetector, Lowpass};
+    use bwim_filter::Lowpass;
     use bwim_stages::event_window::EventView;
-    use bwim_stages::process::{EventStages, IdentifyStep, WeighStep};
+    use bwim_stages::process::{IdentifyStep, WeighStep};
     let (site, bridge) = site();
-    let samples = simulate(&site, &bridge, 1, 3);
-    let mut detector = EventDetector::new(&site).expect("detector");
-    let mut events = Vec::new();
-    detector.push_block(0, &samples, &mut events).expect("detect");
-    detector.flush(&mut events);
-    let event = events.iter().find(|e| e.len > 0).expect("an event");
-    let (h, data) = EventStages::new(&site).expect("stages").wire_event(event);
+    let (h, data) = one_truck_event(&site, &bridge);
     let nc = site.channels.len();
     let view = EventView::new(&h, &data, nc).expect("view");
     let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
@@ -246,17 +251,10 @@ fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
 /// section back, the theoretical line weighs it (`weigh.theoretical_fallback`).
 #[test]
 fn a_failed_weighing_records_the_vehicles_unweighed() {
-    use bwim_filter::EventDetector;
     use bwim_stages::event_window::EventView;
-    use bwim_stages::process::{EventStages, IdentifyStep, WEIGH_FAILED, WeighStep};
+    use bwim_stages::process::{IdentifyStep, WEIGH_FAILED, WeighStep};
     let (site, bridge) = site();
-    let samples = simulate(&site, &bridge, 1, 3);
-    let mut detector = EventDetector::new(&site).expect("detector");
-    let mut events = Vec::new();
-    detector.push_block(0, &samples, &mut events).expect("detect");
-    detector.flush(&mut events);
-    let event = events.iter().find(|e| e.len > 0).expect("an event");
-    let (h, data) = EventStages::new(&site).expect("stages").wire_event(event);
+    let (h, data) = one_truck_event(&site, &bridge);
     let view = EventView::new(&h, &data, site.channels.len()).expect("view");
     let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
     assert!(err.is_none(), "{err:?}");
