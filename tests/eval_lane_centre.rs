@@ -185,13 +185,15 @@ fn accelerating_and_following_trucks_are_scored() {
             "0",
             "--no-two-trucks",
             "--accel-speeds",
-            "20",
+            "15",
             "--seeds",
             "1",
         ],
     );
+    // At 15 m/s, +1.5 m/s² on one constant acceleration would start the 100 m approach below
+    // rest: the evaluation shortens that truck's approach instead of failing the scenario.
     let b = &report["beyond"];
-    assert_eq!(b["accel_cases"], 6, "±0.5, ±1.0, ±1.5 m/s² at 20 m/s: {b}");
+    assert_eq!(b["accel_cases"], 6, "±0.5, ±1.0, ±1.5 m/s² at 15 m/s: {b}");
     assert_eq!(b["following_cases"], 6, "two pairs × three gaps at 20 m/s: {b}");
     assert_eq!(b["accel_found_pct"].as_f64(), Some(100.0), "{b}");
     let a = report["accel_abs_err_p95"].as_f64().expect("acceleration error p95");

@@ -142,8 +142,28 @@ pub struct CaseResult {
     pub phantoms: usize,
     /// Of them, those without a flag (a wrong vehicle reported as if sound).
     pub phantoms_unflagged: usize,
+    /// What each phantom record read.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub phantom_records: Vec<PhantomScore>,
     /// Events that gave no record, with the reason.
     pub errors: Vec<String>,
+}
+
+/// A record that matched no true vehicle, as read.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhantomScore {
+    /// Lane.
+    pub lane: u32,
+    /// Entry time (s).
+    pub entry_time_s: f64,
+    /// Speed (m/s).
+    pub speed_mps: f64,
+    /// Axle positions.
+    pub axle_count: usize,
+    /// GVW (kN; `null` unweighed).
+    pub gvw_kn: f64,
+    /// Its flags.
+    pub flags: Vec<String>,
 }
 
 impl CaseResult {
@@ -160,6 +180,17 @@ impl CaseResult {
             vehicles,
             phantoms: left.len(),
             phantoms_unflagged: left.iter().filter(|r| r.flags.is_empty()).count(),
+            phantom_records: left
+                .iter()
+                .map(|r| PhantomScore {
+                    lane: r.lane,
+                    entry_time_s: r.entry_time_s,
+                    speed_mps: r.speed_mps,
+                    axle_count: r.axle_count,
+                    gvw_kn: r.gvw_kn,
+                    flags: r.flags.clone(),
+                })
+                .collect(),
             errors,
         }
     }
@@ -251,8 +282,18 @@ pub fn run_scenario(
         let out = v.time_at_m(length + v.truck.model().length_m());
         b = b.max(out.ok_or_else(|| anyhow::anyhow!("vehicle {} never leaves the bridge", v.id))?);
     }
-    let settings =
+    let mut settings =
         SimSettings { road: scenario.road(), seed: scenario.seed(), ..SimSettings::default() };
+    // A truck accelerating on the bridge accelerates on its approach too (one constant a):
+    // the approach is shortened so that it starts at twice the simulator's slowest speed
+    // (+1.5 m/s² reaching 15 m/s at the entrance started from rest 75 m before it).
+    for v in &specs {
+        if v.accel_mps2 > 0.0 {
+            let slowest = 2.0 * settings.min_speed_mps;
+            let room = (v.speed_mps.powi(2) - slowest.powi(2)) / (2.0 * v.accel_mps2);
+            settings.approach_m = settings.approach_m.min(room.max(0.0));
+        }
+    }
     let run =
         simulate_scenario(&ctx.bridge, &ctx.site, &SimScenario { vehicles: specs }, &settings)
             .map_err(|e| anyhow::anyhow!("simulating {scenario:?}: {e}"))?;
@@ -473,6 +514,7 @@ mod tests {
             vehicles: s,
             phantoms: 0,
             phantoms_unflagged: 0,
+            phantom_records: Vec::new(),
             errors: Vec::new(),
         }]);
         assert!((sum.lane_ok_pct - 200.0 / 3.0).abs() < 1e-9, "{}", sum.lane_ok_pct);
@@ -501,6 +543,7 @@ mod tests {
             vehicles: s,
             phantoms: 0,
             phantoms_unflagged: 0,
+            phantom_records: Vec::new(),
             errors: Vec::new(),
         }]);
         assert_eq!((sum.lane_straddling, sum.straddle_flagged_pct), (1, 100.0));
