@@ -253,7 +253,10 @@ fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
 fn a_failed_weighing_records_the_vehicles_unweighed() {
     use bwim_stages::event_window::EventView;
     use bwim_stages::process::{IdentifyStep, WEIGH_FAILED, WeighStep};
-    let (site, bridge) = site();
+    let (mut site, bridge) = site();
+    // Every identified vehicle weighed and recorded, echoes too (`weigh.min_relative_gvw`
+    // cannot judge an unweighed one), so that the two runs record the same vehicles.
+    site.weigh.min_relative_gvw = 0.0;
     let (h, data) = one_truck_event(&site, &bridge);
     let view = EventView::new(&h, &data, site.channels.len()).expect("view");
     let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
@@ -280,6 +283,49 @@ fn a_failed_weighing_records_the_vehicles_unweighed() {
     theory.bridge.section = site.bridge.section;
     let step = WeighStep::new(&theory).expect("weigh");
     let records = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
-    assert!(records.iter().all(|r| r.gvw_kn.is_finite() && r.gvw_kn > 0.0), "{records:?}");
+    assert_eq!(records.len(), full.len());
+    assert!(records.iter().all(|r| r.gvw_kn.is_finite()), "{records:?}");
+    assert!(records.iter().any(|r| r.gvw_kn > 50.0), "the truck weighed: {records:?}");
     assert!(records.iter().all(|r| !r.flags.iter().any(|t| t.starts_with(WEIGH_FAILED))));
+}
+
+/// A vehicle the Moses fit finds no load for, weighed with a real one, is not recorded
+/// (`weigh.min_relative_gvw`) and is counted; with the setting at 0 it is recorded at 0 kN.
+#[test]
+fn a_weightless_vehicle_beside_a_truck_is_dropped_as_its_echo() {
+    use bwim_stages::event_window::EventView;
+    use bwim_stages::process::{IdentifyStep, WeighStep};
+    let (site, bridge) = site();
+    let (h, data) = one_truck_event(&site, &bridge);
+    let view = EventView::new(&h, &data, site.channels.len()).expect("view");
+    let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
+    assert!(err.is_none(), "{err:?}");
+    let truck = *axles.iter().find(|a| bwim_stages::convert::is_vehicle(a)).expect("a truck");
+    // The same axles in the other lane, long after the window: no strain of its own.
+    let mut ghost = truck;
+    ghost.vehicle_index = axles.iter().map(|a| a.vehicle_index).max().unwrap_or(0) + 1;
+    ghost.lane = if truck.lane == 1 { 2 } else { 1 };
+    ghost.t0_s += 1000.0;
+    ghost.axle_times_s.iter_mut().for_each(|t| *t += 1000.0);
+    let mut with_ghost = axles.clone();
+    with_ghost.push(ghost);
+
+    let step = WeighStep::new(&site).expect("weigh");
+    let alone = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
+    let before = step.echoes_dropped(); // the event's own echoes (counts are cumulative)
+    let step = WeighStep::new(&site).expect("weigh");
+    let records = step.weigh(&step.prepare(&view), &mut with_ghost.clone()).expect("weighed");
+    assert_eq!(records, alone, "the ghost is not recorded and changes nothing");
+    assert_eq!(step.echoes_dropped(), before + 1);
+
+    let mut keep = site.clone();
+    keep.weigh.min_relative_gvw = 0.0;
+    let step = WeighStep::new(&keep).expect("weigh");
+    let all = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
+    assert_eq!(all.len() as u64, alone.len() as u64 + before, "kept: the event's own echoes");
+    let records = step.weigh(&step.prepare(&view), &mut with_ghost).expect("weighed");
+    assert_eq!(records.len(), all.len() + 1);
+    let g = records.iter().find(|r| r.vehicle_index == ghost.vehicle_index).expect("ghost");
+    assert!(g.gvw_kn.abs() < 1e-9, "{g:?}");
+    assert_eq!(step.echoes_dropped(), 0);
 }

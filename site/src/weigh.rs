@@ -114,6 +114,14 @@ pub struct WeighSettings {
     /// (`bwim calibrate`) is still what makes weights right on a real bridge: the weigh stage
     /// says at start which lanes weigh with the theoretical line.
     pub theoretical_fallback: bool,
+    /// A vehicle weighed together with heavier ones (one event) whose GVW is below this
+    /// fraction of the heaviest of them is not recorded (default 0.01; 0 = keep every one):
+    /// the Moses fit finds no load of its own in the weighing signals, so what identification
+    /// read as its axles was the heavier vehicle's strain on another lane's chain or the
+    /// bridge ringing after it (`bwim eval`: such records weigh 0–1 % of the vehicle beside
+    /// them, the lightest true vehicle read 4 %; a 10 kN car beside a 44 t truck is 2.3 %).
+    /// The weigh stage counts them (`echoes_dropped`).
+    pub min_relative_gvw: f64,
     /// Ordinate spacing of calibrated influence lines (m, default 0.1; rounded down so that
     /// the bridge length is a whole number of spacings).
     pub calibration_dx_m: f64,
@@ -147,6 +155,7 @@ impl Default for WeighSettings {
             min_crossing_fraction: 0.9,
             theoretical_dx_m: 0.05,
             theoretical_fallback: true,
+            min_relative_gvw: 0.01,
             calibration_dx_m: 0.1,
             calibration_smoothness: 1e-4,
             calibration_pin_supports: true,
@@ -208,6 +217,9 @@ impl WeighSettings {
         positive("max_condition_number", self.max_condition_number)?;
         positive("max_reduced_chi2", self.max_reduced_chi2)?;
         positive("theoretical_dx_m", self.theoretical_dx_m)?;
+        if !(self.min_relative_gvw.is_finite() && (0.0..1.0).contains(&self.min_relative_gvw)) {
+            return Err(SiteError::invalid("weigh.min_relative_gvw", "must lie in [0, 1)"));
+        }
         positive("calibration_dx_m", self.calibration_dx_m)?;
         if !(self.min_crossing_fraction.is_finite()
             && (0.0..=1.0).contains(&self.min_crossing_fraction))

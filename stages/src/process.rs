@@ -10,8 +10,12 @@
 //!    vehicles weighed together (Moses, [`bwim_weigh::Weigher`]) → [`VehicleRecord`]s.
 //!
 //! [`EventStages`] runs both on a library [`Event`], through the same wire conversions.
-//! An event without vehicle, or whose weighing fails, gives an [`EventOutcome`] with its error
-//! and no record: never dropped silently.
+//! An event without vehicle gives an [`EventOutcome`] with its error and no record: never
+//! dropped silently. A weighing that fails records the vehicles unweighed (`weigh_failed`); a
+//! vehicle lighter than `weigh.min_relative_gvw` of the heaviest weighed with it is not
+//! recorded, and counted ([`WeighStep::echoes_dropped`]).
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use bwim_bus::{AxlesRecord, EventHeader, MAX_AXLES, axle_flags, event_flags};
 pub use bwim_classify::ClassTable;
@@ -172,6 +176,10 @@ pub struct WeighStep {
     split_unclassified: bool,
     split_min_gap_m: f64,
     split_min_part_groups: usize,
+    /// `weigh.min_relative_gvw`.
+    min_relative_gvw: f64,
+    /// Vehicles not recorded so far as another's echo ([`WeighStep::echoes_dropped`]).
+    echoes: AtomicU64,
 }
 
 impl WeighStep {
@@ -186,6 +194,8 @@ impl WeighStep {
             split_unclassified: site.classify.split_unclassified,
             split_min_gap_m: site.classify.split_min_gap_m,
             split_min_part_groups: site.classify.split_min_part_groups,
+            min_relative_gvw: site.weigh.min_relative_gvw,
+            echoes: AtomicU64::new(0),
         })
     }
 
@@ -200,6 +210,35 @@ impl WeighStep {
     fn classify(&self, spacings: &[f64], weights: &[f64], gvw: f64, groups: bool) -> (u32, bool) {
         let Some(t) = &self.classes else { return (0, false) };
         (class_code(t, spacings, weights, gvw), groups)
+    }
+
+    /// Vehicles not recorded so far because they weighed less than `weigh.min_relative_gvw` of
+    /// the heaviest weighed with them ([`WeighStep::weigh`]).
+    pub fn echoes_dropped(&self) -> u64 {
+        self.echoes.load(Ordering::Relaxed)
+    }
+
+    /// The vehicles and weights without those lighter than `weigh.min_relative_gvw` of the
+    /// heaviest of the event's (never the heaviest itself; an unweighed GVW is not compared),
+    /// also removed from `axles`.
+    fn drop_echoes(
+        &self,
+        axles: &mut Vec<AxlesRecord>,
+        vehicles: Vec<AxlesRecord>,
+        weights: Vec<WeighResult>,
+    ) -> (Vec<AxlesRecord>, Vec<WeighResult>) {
+        let heaviest =
+            weights.iter().map(|w| w.gvw_kn).filter(|g| g.is_finite()).fold(0.0, f64::max);
+        let floor = self.min_relative_gvw * heaviest;
+        let (kept, dropped): (Vec<_>, Vec<_>) = vehicles
+            .into_iter()
+            .zip(weights)
+            .partition(|(_, w)| w.gvw_kn.is_nan() || w.gvw_kn >= floor);
+        if !dropped.is_empty() {
+            self.echoes.fetch_add(dropped.len() as u64, Ordering::Relaxed);
+            axles.retain(|a| dropped.iter().all(|(d, _)| d.vehicle_index != a.vehicle_index));
+        }
+        kept.into_iter().unzip()
     }
 
     /// Splits the vehicles that are two read as one ([`crate::split`]): each vehicle with its
@@ -313,7 +352,10 @@ impl WeighStep {
         // A weighing that fails loses no vehicle: each is recorded as identified, without
         // weights (NaN), flagged with the reason.
         let (parts, failure) = match weighed {
-            Ok(weights) => (self.split(axles, vehicles, weights), None),
+            Ok(weights) => {
+                let (vehicles, weights) = self.drop_echoes(axles, vehicles, weights);
+                (self.split(axles, vehicles, weights), None)
+            }
             Err(e) => {
                 let unweighed = vehicles.into_iter().map(|a| (a, unweighed(&a), None)).collect();
                 (unweighed, Some(e))

@@ -90,6 +90,9 @@ pub struct WeighReport {
     /// Events whose weighing failed (their vehicles recorded unweighed, or none recorded when
     /// the failure came before the weighing).
     pub weigh_failures: u64,
+    /// Vehicles not recorded: lighter than `weigh.min_relative_gvw` of the heaviest weighed
+    /// with them (another vehicle's echo, the bridge ringing).
+    pub echoes_dropped: u64,
     /// Joins given up or left at end of stream (event or axles missing).
     pub incomplete_joins: u64,
     /// Gap records written (filter gaps, events whose axles never came).
@@ -273,7 +276,9 @@ impl WeighState {
             return;
         }
         axles.sort_by_key(|a| a.vehicle_index);
-        match self.step.weigh(&event, &mut axles) {
+        let weighed = self.step.weigh(&event, &mut axles);
+        self.report.echoes_dropped = self.step.echoes_dropped();
+        match weighed {
             Ok(records) if !records.is_empty() => {
                 let failed = records.iter().flat_map(|r| &r.flags).find(|f| {
                     f.strip_prefix(crate::process::WEIGH_FAILED).is_some_and(|t| t.starts_with(':'))
@@ -454,11 +459,12 @@ impl WeighState {
         }
         self.report.end_of_stream = true;
         log_info!(
-            "end of stream: {} vehicles from {} events ({} without vehicle, {} weighing failures, {} incomplete, {} gap records)",
+            "end of stream: {} vehicles from {} events ({} without vehicle, {} weighing failures, {} echoes dropped, {} incomplete, {} gap records)",
             self.report.vehicles,
             self.report.events,
             self.report.events_without_vehicle,
             self.report.weigh_failures,
+            self.report.echoes_dropped,
             self.report.incomplete_joins,
             self.report.gaps
         );
