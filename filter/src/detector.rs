@@ -26,7 +26,10 @@
 //! # Per sample n (µε throughout)
 //! 1. Trigger signal `s[n] = Σ_k w_k (x_k[n] − b_k)` over the trigger channels whose baseline is
 //!    started (`b_k` the channel's baseline), then, if `trigger_lowpass_hz > 0`, a causal
-//!    Butterworth low-pass (started at the steady state of its first input). Events open and
+//!    Butterworth low-pass, started at the steady state of 0 (the trigger's level on a quiet
+//!    bridge: started at its first input instead, one sample's noise, unfiltered, sat on the
+//!    output for a few samples and, where the low-pass makes the trigger's own σ small — a fast
+//!    sample rate — opened noise events at the start of every stream). Events open and
 //!    close on `d[n] = |s[n]|`, whatever the polarity, so that a vehicle of either sign is kept
 //!    out of the baseline; `polarity` then decides which events are emitted: with `positive`
 //!    (`negative`) only those where `s` (`−s`) exceeds the on threshold. Suppressed events use
@@ -547,7 +550,7 @@ impl EventDetector {
             match &mut self.lowpass {
                 Some(lp) => {
                     if !self.lp_primed {
-                        lp.reset_steady(s);
+                        lp.reset_steady(0.0);
                         self.lp_primed = true;
                     }
                     lp.step(s)

@@ -455,3 +455,20 @@ fn unhealthy_channels_flag_the_event_and_name_the_channel() {
         assert_eq!(e.channel_health[c], 0, "channel {c}: {:?}", e.channel_health);
     }
 }
+
+/// A quiet stream gives no event, also where the trigger low-pass makes the trigger's σ far
+/// below one sample's noise (a slow trigger cut-off, or a fast sample rate): the low-pass
+/// starts at the quiet level 0, not at its first (noisy) input, which used to open a noise
+/// event at the start of every such stream.
+#[test]
+fn a_quiet_stream_opens_no_event_at_its_start() {
+    let mut site = site();
+    site.detection.trigger_lowpass_hz = 1.0;
+    for seed in 1..=8 {
+        let mut s = Stream::new(20.0, Vec::new());
+        s.seed = seed;
+        let events = detect(&site, &s.samples(), 512);
+        let starts: Vec<u64> = events.iter().map(|e| e.start_sample).collect();
+        assert!(events.is_empty(), "seed {seed}: events at {starts:?}");
+    }
+}
