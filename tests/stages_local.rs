@@ -233,7 +233,7 @@ fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
             assert_eq!(kept[k * n + i], out[c * n + i] as f32, "channel {c} sample {i}");
         }
     }
-    let records = step.weigh(&prepared, &mut axles.clone()).expect("weighed");
+    let records = step.weigh(&prepared, &mut axles.clone()).records;
     assert!(records.iter().any(|r| r.gvw_kn > 50.0), "the truck weighed: {records:?}");
     // Another channel changed (one the weighing never reads): the same records.
     let other = (0..nc).find(|c| !weighed.contains(c)).expect("an unweighed channel");
@@ -242,7 +242,7 @@ fn the_weigh_step_keeps_and_reads_only_the_weighed_channels() {
     let view2 = EventView::new(&h, &changed, nc).expect("view");
     let prepared2 = step.prepare(&view2);
     assert_eq!(prepared2.filtered, prepared.filtered);
-    assert_eq!(step.weigh(&prepared2, &mut axles.clone()).expect("weighed"), records);
+    assert_eq!(step.weigh(&prepared2, &mut axles.clone()).records, records);
 }
 
 /// A weighing that cannot be done loses no vehicle: on the built-in site stripped of its
@@ -262,7 +262,9 @@ fn a_failed_weighing_records_the_vehicles_unweighed() {
     let (axles, err) = IdentifyStep::new(&site).expect("identify").axles(&view);
     assert!(err.is_none(), "{err:?}");
     let identified = WeighStep::new(&site).expect("weigh");
-    let full = identified.weigh(&identified.prepare(&view), &mut axles.clone()).expect("weighed");
+    let full = identified.weigh(&identified.prepare(&view), &mut axles.clone());
+    assert!(full.failure.is_none(), "{:?}", full.failure);
+    let full = full.records;
     assert!(!full.is_empty() && full.iter().all(|r| r.gvw_kn.is_finite()), "{full:?}");
 
     let mut bare = site.clone();
@@ -270,7 +272,10 @@ fn a_failed_weighing_records_the_vehicles_unweighed() {
     bare.bridge.section = None;
     let step = WeighStep::new(&bare).expect("weigh");
     assert!(step.fallbacks().iter().all(|f| f.outcome.is_err()), "{:?}", step.fallbacks());
-    let records = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("recorded");
+    let weighed = step.weigh(&step.prepare(&view), &mut axles.clone());
+    let why = weighed.failure.expect("the weighing failed");
+    assert!(why.contains("no influence line"), "{why}");
+    let records = weighed.records;
     assert_eq!(records.len(), full.len(), "every vehicle recorded");
     for (r, f) in records.iter().zip(&full) {
         assert!(r.gvw_kn.is_nan() && r.axle_weights_kn.iter().all(|w| w.is_nan()), "{r:?}");
@@ -282,7 +287,9 @@ fn a_failed_weighing_records_the_vehicles_unweighed() {
     let mut theory = bare.clone();
     theory.bridge.section = site.bridge.section;
     let step = WeighStep::new(&theory).expect("weigh");
-    let records = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
+    let weighed = step.weigh(&step.prepare(&view), &mut axles.clone());
+    assert!(weighed.failure.is_none(), "{:?}", weighed.failure);
+    let records = weighed.records;
     assert_eq!(records.len(), full.len());
     assert!(records.iter().all(|r| r.gvw_kn.is_finite()), "{records:?}");
     assert!(records.iter().any(|r| r.gvw_kn > 50.0), "the truck weighed: {records:?}");
@@ -311,21 +318,24 @@ fn a_weightless_vehicle_beside_a_truck_is_dropped_as_its_echo() {
     with_ghost.push(ghost);
 
     let step = WeighStep::new(&site).expect("weigh");
-    let alone = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
-    let before = step.echoes_dropped(); // the event's own echoes (counts are cumulative)
-    let step = WeighStep::new(&site).expect("weigh");
-    let records = step.weigh(&step.prepare(&view), &mut with_ghost.clone()).expect("weighed");
-    assert_eq!(records, alone, "the ghost is not recorded and changes nothing");
-    assert_eq!(step.echoes_dropped(), before + 1);
+    let alone = step.weigh(&step.prepare(&view), &mut axles.clone());
+    let ghosted = step.weigh(&step.prepare(&view), &mut with_ghost.clone());
+    assert_eq!(ghosted.records, alone.records, "the ghost is not recorded and changes nothing");
+    assert_eq!(ghosted.echoes, alone.echoes + 1, "the ghost counted, with the event's own");
 
     let mut keep = site.clone();
     keep.weigh.min_relative_gvw = 0.0;
     let step = WeighStep::new(&keep).expect("weigh");
-    let all = step.weigh(&step.prepare(&view), &mut axles.clone()).expect("weighed");
-    assert_eq!(all.len() as u64, alone.len() as u64 + before, "kept: the event's own echoes");
-    let records = step.weigh(&step.prepare(&view), &mut with_ghost).expect("weighed");
-    assert_eq!(records.len(), all.len() + 1);
-    let g = records.iter().find(|r| r.vehicle_index == ghost.vehicle_index).expect("ghost");
+    let all = step.weigh(&step.prepare(&view), &mut axles.clone());
+    assert_eq!(
+        all.records.len() as u64,
+        alone.records.len() as u64 + alone.echoes,
+        "kept: the event's own echoes"
+    );
+    let ghosted = step.weigh(&step.prepare(&view), &mut with_ghost);
+    assert_eq!(ghosted.records.len(), all.records.len() + 1);
+    let g = ghosted.records.iter().find(|r| r.vehicle_index == ghost.vehicle_index);
+    let g = g.expect("ghost");
     assert!(g.gvw_kn.abs() < 1e-9, "{g:?}");
-    assert_eq!(step.echoes_dropped(), 0);
+    assert_eq!((all.echoes, ghosted.echoes), (0, 0));
 }

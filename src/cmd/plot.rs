@@ -40,13 +40,7 @@ pub fn run(args: &Args) -> Result<()> {
     let (lines, fallbacks) = bwim_weigh::lines_with_fallback(&site)
         .with_context(|| format!("the influence lines of site {}", args.site.display()))?;
     for f in &fallbacks {
-        match &f.outcome {
-            Ok(()) => eprintln!(
-                "bwim plot: lane {}: no influence line in the site, weighed with the theoretical one",
-                f.lane
-            ),
-            Err(e) => eprintln!("bwim plot: lane {}: no influence line ({e})", f.lane),
-        }
+        eprintln!("bwim plot: {f}");
     }
     site.weigh.influence_lines = lines;
     let rec = SiteRecording::open(&args.recording, &site)?;

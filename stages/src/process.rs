@@ -13,9 +13,7 @@
 //! An event without vehicle gives an [`EventOutcome`] with its error and no record: never
 //! dropped silently. A weighing that fails records the vehicles unweighed (`weigh_failed`); a
 //! vehicle lighter than `weigh.min_relative_gvw` of the heaviest weighed with it is not
-//! recorded, and counted ([`WeighStep::echoes_dropped`]).
-
-use std::sync::atomic::{AtomicU64, Ordering};
+//! recorded, and counted ([`Weighed::echoes`]).
 
 use bwim_bus::{AxlesRecord, EventHeader, MAX_AXLES, axle_flags, event_flags};
 pub use bwim_classify::ClassTable;
@@ -178,8 +176,19 @@ pub struct WeighStep {
     split_min_part_groups: usize,
     /// `weigh.min_relative_gvw`.
     min_relative_gvw: f64,
-    /// Vehicles not recorded so far as another's echo ([`WeighStep::echoes_dropped`]).
-    echoes: AtomicU64,
+}
+
+/// What [`WeighStep::weigh`] made of one event.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Weighed {
+    /// One record per vehicle (none: the event had no vehicle).
+    pub records: Vec<VehicleRecord>,
+    /// Vehicles not recorded: lighter than `weigh.min_relative_gvw` of the heaviest weighed
+    /// with them.
+    pub echoes: u64,
+    /// Why the weighing failed, if it did (the records are then unweighed, flagged
+    /// [`WEIGH_FAILED`]).
+    pub failure: Option<String>,
 }
 
 impl WeighStep {
@@ -195,7 +204,6 @@ impl WeighStep {
             split_min_gap_m: site.classify.split_min_gap_m,
             split_min_part_groups: site.classify.split_min_part_groups,
             min_relative_gvw: site.weigh.min_relative_gvw,
-            echoes: AtomicU64::new(0),
         })
     }
 
@@ -212,21 +220,15 @@ impl WeighStep {
         (class_code(t, spacings, weights, gvw), groups)
     }
 
-    /// Vehicles not recorded so far because they weighed less than `weigh.min_relative_gvw` of
-    /// the heaviest weighed with them ([`WeighStep::weigh`]).
-    pub fn echoes_dropped(&self) -> u64 {
-        self.echoes.load(Ordering::Relaxed)
-    }
-
     /// The vehicles and weights without those lighter than `weigh.min_relative_gvw` of the
     /// heaviest of the event's (never the heaviest itself; an unweighed GVW is not compared),
-    /// also removed from `axles`.
+    /// also removed from `axles`; and how many were dropped.
     fn drop_echoes(
         &self,
         axles: &mut Vec<AxlesRecord>,
         vehicles: Vec<AxlesRecord>,
         weights: Vec<WeighResult>,
-    ) -> (Vec<AxlesRecord>, Vec<WeighResult>) {
+    ) -> (Vec<AxlesRecord>, Vec<WeighResult>, u64) {
         let heaviest =
             weights.iter().map(|w| w.gvw_kn).filter(|g| g.is_finite()).fold(0.0, f64::max);
         let floor = self.min_relative_gvw * heaviest;
@@ -234,11 +236,9 @@ impl WeighStep {
             .into_iter()
             .zip(weights)
             .partition(|(_, w)| w.gvw_kn.is_nan() || w.gvw_kn >= floor);
-        if !dropped.is_empty() {
-            self.echoes.fetch_add(dropped.len() as u64, Ordering::Relaxed);
-            axles.retain(|a| dropped.iter().all(|(d, _)| d.vehicle_index != a.vehicle_index));
-        }
-        kept.into_iter().unzip()
+        axles.retain(|a| dropped.iter().all(|(d, _)| d.vehicle_index != a.vehicle_index));
+        let (vehicles, weights) = kept.into_iter().unzip();
+        (vehicles, weights, dropped.len() as u64)
     }
 
     /// Splits the vehicles that are two read as one ([`crate::split`]): each vehicle with its
@@ -307,18 +307,14 @@ impl WeighStep {
     }
 
     /// Weighs the vehicles of `axles` (one event's records, in order) together on `event`.
-    /// No vehicle in `axles`: `Ok(vec![])`. A vehicle that is two read as one
+    /// No vehicle in `axles`: no record. A vehicle that is two read as one
     /// (`classify.split_unclassified`, [`crate::split`]) is replaced in `axles` by its two
     /// parts, the second with a vehicle index after the event's last; each record has the
     /// axles record of its vehicle index.
-    pub fn weigh(
-        &self,
-        event: &PreparedEvent,
-        axles: &mut Vec<AxlesRecord>,
-    ) -> Result<Vec<VehicleRecord>, String> {
+    pub fn weigh(&self, event: &PreparedEvent, axles: &mut Vec<AxlesRecord>) -> Weighed {
         let vehicles: Vec<AxlesRecord> = axles.iter().filter(|a| is_vehicle(a)).copied().collect();
         if vehicles.is_empty() {
-            return Ok(Vec::new());
+            return Weighed::default();
         }
         let h = &event.header;
         let fs = h.sample_rate_hz;
@@ -351,14 +347,14 @@ impl WeighStep {
         })();
         // A weighing that fails loses no vehicle: each is recorded as identified, without
         // weights (NaN), flagged with the reason.
-        let (parts, failure) = match weighed {
+        let (parts, echoes, failure) = match weighed {
             Ok(weights) => {
-                let (vehicles, weights) = self.drop_echoes(axles, vehicles, weights);
-                (self.split(axles, vehicles, weights), None)
+                let (vehicles, weights, echoes) = self.drop_echoes(axles, vehicles, weights);
+                (self.split(axles, vehicles, weights), echoes, None)
             }
             Err(e) => {
                 let unweighed = vehicles.into_iter().map(|a| (a, unweighed(&a), None)).collect();
-                (unweighed, Some(e))
+                (unweighed, 0, Some(e))
             }
         };
         let flags_event: Vec<String> = EVENT_FLAG_TEXT
@@ -366,7 +362,7 @@ impl WeighStep {
             .filter(|(bit, _)| h.flags & bit != 0)
             .map(|(_, text)| text.to_string())
             .collect();
-        Ok(parts
+        let records = parts
             .into_iter()
             .map(|(a, w, cut)| {
                 let mut flags = flags_event.clone();
@@ -454,7 +450,8 @@ impl WeighStep {
                     gap_end_s: None,
                 }
             })
-            .collect())
+            .collect();
+        Weighed { records, echoes, failure }
     }
 }
 
@@ -464,11 +461,12 @@ pub const WEIGH_FAILED: &str = "weigh_failed";
 /// The weighing of a vehicle that could not be weighed: every weight NaN, no flags.
 fn unweighed(a: &AxlesRecord) -> WeighResult {
     let n = (a.axle_count as usize).min(MAX_AXLES);
-    let groups = usize::from(a.axle_groups[..n].iter().copied().max().map_or(0, |g| g + 1));
+    let groups = convert::groups_of(a).len();
     WeighResult {
         lane: a.lane,
         axle_weights_kn: vec![f64::NAN; n],
-        group_weights_kn: vec![f64::NAN; groups.max(usize::from(n > 0))],
+        // No valid partition: every axle its own group.
+        group_weights_kn: vec![f64::NAN; if groups == 0 { n } else { groups }],
         gvw_kn: f64::NAN,
         residual_rms_microstrain: f64::NAN,
         reduced_chi2: None,
@@ -521,16 +519,14 @@ impl EventStages {
         };
         let (mut axles, id_error) = self.identify.axles(&view);
         let prepared = self.weigh.prepare(&view);
-        match self.weigh.weigh(&prepared, &mut axles) {
-            Ok(records) if records.is_empty() => {
-                outcome.error = Some(match id_error {
-                    Some(e) => e.to_string(),
-                    None => "identify: no vehicle found in the event".into(),
-                });
-            }
-            Ok(records) => outcome.records = records,
-            Err(e) => outcome.error = Some(e),
+        let records = self.weigh.weigh(&prepared, &mut axles).records;
+        if records.is_empty() {
+            outcome.error = Some(match id_error {
+                Some(e) => e.to_string(),
+                None => "identify: no vehicle found in the event".into(),
+            });
         }
+        outcome.records = records;
         outcome
     }
 }

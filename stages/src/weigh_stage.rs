@@ -87,8 +87,7 @@ pub struct WeighReport {
     pub vehicles: u64,
     /// Events for which identification gave no vehicle.
     pub events_without_vehicle: u64,
-    /// Events whose weighing failed (their vehicles recorded unweighed, or none recorded when
-    /// the failure came before the weighing).
+    /// Events whose weighing failed (their vehicles recorded unweighed).
     pub weigh_failures: u64,
     /// Vehicles not recorded: lighter than `weigh.min_relative_gvw` of the heaviest weighed
     /// with them (another vehicle's echo, the bridge ringing).
@@ -150,18 +149,10 @@ impl WeighState {
         }
         let step = WeighStep::new(site)?;
         for f in step.fallbacks() {
-            match &f.outcome {
-                Ok(()) => log_warn!(
-                    "lane {}: no influence line for its weighing sum in the site: weighing with \
-                     the theoretical line of the bridge description (calibrate with `bwim \
-                     calibrate` for right weights)",
-                    f.lane
-                ),
-                Err(e) => log_error!(
-                    "lane {}: no influence line for its weighing sum in the site, and no \
-                     theoretical one ({e}): its vehicles cannot be weighed",
-                    f.lane
-                ),
+            if f.outcome.is_ok() {
+                log_warn!("{f}");
+            } else {
+                log_error!("{f}");
             }
         }
         Ok(WeighState {
@@ -277,28 +268,17 @@ impl WeighState {
         }
         axles.sort_by_key(|a| a.vehicle_index);
         let weighed = self.step.weigh(&event, &mut axles);
-        self.report.echoes_dropped = self.step.echoes_dropped();
-        match weighed {
-            Ok(records) if !records.is_empty() => {
-                let failed = records.iter().flat_map(|r| &r.flags).find(|f| {
-                    f.strip_prefix(crate::process::WEIGH_FAILED).is_some_and(|t| t.starts_with(':'))
-                });
-                if let Some(f) = failed {
-                    self.report.weigh_failures += 1;
-                    log_warn!("event {id}: its vehicles are recorded unweighed: {f}");
-                }
-                self.emit(&event.header, &axles, records, t_in, out);
-                return;
-            }
-            Ok(_) => {
-                self.report.events_without_vehicle += 1;
-                log_debug!("event {id}: no vehicle to weigh");
-            }
-            Err(e) => {
-                self.report.weigh_failures += 1;
-                log_warn!("event {id}: {e}");
-            }
+        self.report.echoes_dropped += weighed.echoes;
+        if let Some(e) = &weighed.failure {
+            self.report.weigh_failures += 1;
+            log_warn!("event {id}: its vehicles are recorded unweighed: {e}");
         }
+        if !weighed.records.is_empty() {
+            self.emit(&event.header, &axles, weighed.records, t_in, out);
+            return;
+        }
+        self.report.events_without_vehicle += 1;
+        log_debug!("event {id}: no vehicle to weigh");
         let mut trace = axles.first().map_or(event.header.trace, |a| a.trace);
         trace.merge(&event.header.trace);
         trace.set_in(Stage::Weigh, t_in);

@@ -132,6 +132,20 @@ pub struct Fallback {
     pub outcome: Result<(), String>,
 }
 
+impl std::fmt::Display for Fallback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "lane {}: no influence line for its weighing sum in the site", self.lane)?;
+        match &self.outcome {
+            Ok(()) => write!(
+                f,
+                ": weighed with the theoretical line of the bridge description (calibrate with \
+                 `bwim calibrate` for right weights)"
+            ),
+            Err(e) => write!(f, ", and no theoretical one ({e}): its vehicles cannot be weighed"),
+        }
+    }
+}
+
 /// The influence lines a weigher made from `site` uses: the site's own
 /// (`weigh.influence_lines`, with its influence-line file's) and, when
 /// `weigh.theoretical_fallback` is on, the theoretical line of the bridge description for each
