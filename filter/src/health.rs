@@ -231,7 +231,7 @@ impl HealthChecker {
         if sorted.is_empty() {
             return (h, false);
         }
-        sorted.sort_by(f64::total_cmp);
+        sort_total(&mut sorted);
         let nf = sorted.len();
         let (lo, hi) = (sorted[0], sorted[nf - 1]);
         let rest = shorth(&sorted, self.s.saturation_rest_fraction).map_or(lo, |(loc, _)| loc);
@@ -275,32 +275,47 @@ impl HealthChecker {
             h.flags |= health_flags::SATURATED;
         }
 
-        // Spikes (Hampel).
-        let half = self.s.spike_window_samples / 2;
-        let n = x.len();
-        let mut win = Vec::with_capacity(self.s.spike_window_samples);
-        let mut resid: Vec<(usize, f64)> = Vec::with_capacity(nf);
-        for i in 0..n {
-            if !x[i].is_finite() {
-                continue;
-            }
-            let hw = half.min(i).min(n - 1 - i);
-            win.clear();
-            win.extend(x[i - hw..=i + hw].iter().copied().filter(|v| v.is_finite()));
-            win.sort_by(f64::total_cmp);
-            resid.push((i, x[i] - median_of_sorted(&win)));
-        }
-        let mut d: Vec<f64> =
+        // Spikes (Hampel). σ first, so that a sample whose distance to its window's extremes
+        // is within the limit is passed without its median: the median lies between them, so
+        // |xᵢ − μᵢ| cannot exceed that distance (floating-point subtraction is monotone).
+        let d: Vec<f64> =
             x.windows(3).map(|t| t[2] - 2.0 * t[1] + t[0]).filter(|v| v.is_finite()).collect();
-        d.sort_by(f64::total_cmp);
-        let d_med = median_of_sorted(&d);
-        let mut dev: Vec<f64> = d.iter().map(|v| (v - d_med).abs()).collect();
-        dev.sort_by(f64::total_cmp);
-        let sigma = 1.4826 * median_of_sorted(&dev) / 6f64.sqrt();
+        let d_med = median_of(&d);
+        let dev: Vec<f64> = d.iter().map(|v| (v - d_med).abs()).collect();
+        let sigma = 1.4826 * median_of(&dev) / 6f64.sqrt();
         h.noise_sigma_microstrain = sigma;
         // With no σ (fewer than three consecutive finite samples) the floor alone decides.
         let limit = (self.s.spike_sigmas * sigma).max(self.s.spike_min_microstrain);
-        h.spike_samples = resid.iter().filter(|(_, v)| v.abs() > limit).map(|&(i, _)| i).collect();
+        let half = self.s.spike_window_samples / 2;
+        let n = x.len();
+        let mut win = Vec::with_capacity(self.s.spike_window_samples);
+        for i in 0..n {
+            let xi = x[i];
+            if !xi.is_finite() {
+                continue;
+            }
+            let hw = half.min(i).min(n - 1 - i);
+            let around = &x[i - hw..=i + hw];
+            // Plain comparisons: NaN never moves the extremes, ±∞ only widens them (the exact
+            // test below then decides).
+            let (mut lo, mut hi) = (xi, xi);
+            for &v in around {
+                if v < lo {
+                    lo = v;
+                }
+                if v > hi {
+                    hi = v;
+                }
+            }
+            if (xi - lo).max(hi - xi) <= limit {
+                continue;
+            }
+            win.clear();
+            win.extend(around.iter().copied().filter(|v| v.is_finite()));
+            if (xi - median_of(&win)).abs() > limit {
+                h.spike_samples.push(i);
+            }
+        }
         if !h.spike_samples.is_empty() {
             h.flags |= health_flags::SPIKES;
         }
@@ -308,13 +323,47 @@ impl HealthChecker {
     }
 }
 
-/// Median of ascending values (mean of the two middle ones for an even count; NaN if empty).
-fn median_of_sorted(v: &[f64]) -> f64 {
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+/// `f64::total_cmp`'s order as an integer order: the sign-magnitude bits flipped to two's
+/// complement, as `total_cmp` does. Its own inverse (it keeps the sign bit).
+fn total_key(b: i64) -> i64 {
+    b ^ ((((b >> 63) as u64) >> 1) as i64)
+}
+
+/// The integer keys of `v` (see [`total_key`]): sorts and selections on them compare without
+/// a closure, and equal keys are equal bits, so an unstable sort gives the stable one's result.
+fn keys_of(v: &[f64]) -> Vec<i64> {
+    v.iter().map(|x| total_key(x.to_bits() as i64)).collect()
+}
+
+/// The value of a key of [`keys_of`].
+fn value_of(k: i64) -> f64 {
+    f64::from_bits(total_key(k) as u64)
+}
+
+/// Sorts `v` ascending in [`f64::total_cmp`]'s order.
+fn sort_total(v: &mut [f64]) {
+    let mut keys = keys_of(v);
+    keys.sort_unstable();
+    for (x, k) in v.iter_mut().zip(keys) {
+        *x = value_of(k);
     }
+}
+
+/// Median of `v` in [`f64::total_cmp`]'s order (mean of the two middle values for an even
+/// count; NaN if empty), by selection (O(n)): the values of the middle ranks of the sorted `v`.
+fn median_of(v: &[f64]) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let mut keys = keys_of(v);
+    let (below, mid, _) = keys.select_nth_unstable(n / 2);
+    let mid = value_of(*mid);
+    if n % 2 == 1 {
+        return mid;
+    }
+    let lower = below.iter().max().map_or(mid, |&k| value_of(k));
+    0.5 * (lower + mid)
 }
 
 /// Replaces every non-finite sample and every spike of `report` (which must come from this
@@ -395,6 +444,34 @@ mod tests {
     const FS: f64 = 512.0;
     const CHANNELS: usize = 4;
     const NOISE: f64 = 0.1;
+
+    /// The key-based sort and median give the values of a stable `total_cmp` sort, signed
+    /// zeros, infinities and repeats included, for odd and even counts.
+    #[test]
+    fn sort_and_median_follow_total_cmp() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let normal = Normal::new(0.0, 3.0).expect("a valid normal");
+        for n in [1usize, 2, 3, 4, 5, 10, 11, 257] {
+            let mut v: Vec<f64> = (0..n).map(|_| normal.sample(&mut rng)).collect();
+            v[0] = -0.0;
+            if n > 2 {
+                v[1] = 0.0;
+                v[2] = f64::NEG_INFINITY;
+            }
+            if n > 4 {
+                v[3] = v[4];
+            }
+            let mut want = v.clone();
+            want.sort_by(f64::total_cmp);
+            let mut got = v.clone();
+            sort_total(&mut got);
+            let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "n = {n}");
+            let m = if n % 2 == 1 { want[n / 2] } else { 0.5 * (want[n / 2 - 1] + want[n / 2]) };
+            assert_eq!(median_of(&v).to_bits(), m.to_bits(), "n = {n}");
+        }
+        assert!(median_of(&[]).is_nan());
+    }
 
     /// Truth and a noisy copy of a simulated-looking 4 s window: a smooth bump per channel
     /// (a vehicle's response: peak at 2 s, σ_t 0.3 s, amplitudes of a lightly loaded to a

@@ -44,7 +44,6 @@ pub struct Lowpass {
     sections: Vec<Biquad>,
     zi: Vec<[f64; 2]>,
     pad_len: usize,
-    state: Vec<[f64; 2]>,
     scratch: Vec<f64>,
 }
 
@@ -106,17 +105,7 @@ impl Lowpass {
         let b_zeros = sections.iter().filter(|s| s.b[2] == 0.0).count();
         let a_zeros = sections.iter().filter(|s| s.a[1] == 0.0).count();
         let ntaps = 2 * sections.len() + 1 - b_zeros.min(a_zeros);
-        let n = sections.len();
-        Ok(Lowpass {
-            order,
-            cutoff_hz,
-            fs,
-            sections,
-            zi,
-            pad_len: 3 * ntaps,
-            state: vec![[0.0; 2]; n],
-            scratch: Vec::new(),
-        })
+        Ok(Lowpass { order, cutoff_hz, fs, sections, zi, pad_len: 3 * ntaps, scratch: Vec::new() })
     }
 
     /// Butterworth order.
@@ -175,19 +164,34 @@ impl Lowpass {
         Ok(())
     }
 
-    /// Copies `x` into the scratch buffer, pads, runs both passes, and returns the filtered
-    /// samples (the middle of the scratch buffer).
+    /// Runs [`Lowpass::filtfilt_shared`] in the scratch buffer held by `self` and returns the
+    /// filtered samples (the middle of the scratch buffer).
     fn load(&mut self, x: &[f64]) -> Result<&[f64], FilterError> {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let done = self.filtfilt_shared(x, &mut scratch).map(|_| ());
+        self.scratch = scratch;
+        done?;
+        Ok(&self.scratch[self.pad_len..self.pad_len + x.len()])
+    }
+
+    /// Zero-phase filters `x` in `scratch` (grown as needed, never shrunk) and returns the
+    /// filtered samples, a slice of it: the same passes as [`Lowpass::filtfilt`], to the bit,
+    /// with no buffer of the filter's own, so one design serves any number of threads.
+    pub fn filtfilt_shared<'s>(
+        &self,
+        x: &[f64],
+        scratch: &'s mut Vec<f64>,
+    ) -> Result<&'s [f64], FilterError> {
         let n = x.len();
         let edge = self.pad_len;
         if n <= edge {
             return Err(FilterError::SignalTooShort { len: n, pad_len: edge });
         }
         let total = n + 2 * edge;
-        if self.scratch.len() < total {
-            self.scratch.resize(total, 0.0);
+        if scratch.len() < total {
+            scratch.resize(total, 0.0);
         }
-        let ext = &mut self.scratch[..total];
+        let ext = &mut scratch[..total];
         // Odd extension (scipy's odd_ext).
         let (x0, xl) = (x[0], x[n - 1]);
         for i in 0..edge {
@@ -195,19 +199,22 @@ impl Lowpass {
             ext[edge + n + i] = 2.0 * xl - x[n - 2 - i];
         }
         ext[edge..edge + n].copy_from_slice(x);
+        // One state pair per section (at most MAX_ORDER / 2 + 1 sections).
+        let mut buf = [[0.0; 2]; MAX_ORDER / 2 + 1];
+        let state = &mut buf[..self.sections.len()];
         // Forward pass from the steady state of ext[0].
         let e0 = ext[0];
-        for (z, zi) in self.state.iter_mut().zip(&self.zi) {
+        for (z, zi) in state.iter_mut().zip(&self.zi) {
             *z = [zi[0] * e0, zi[1] * e0];
         }
-        cascade_in_place(&self.sections, &mut self.state, ext);
+        cascade_in_place(&self.sections, state, ext);
         // Backward pass from the steady state of the forward output's last sample.
         let y0 = ext[total - 1];
-        for (z, zi) in self.state.iter_mut().zip(&self.zi) {
+        for (z, zi) in state.iter_mut().zip(&self.zi) {
             *z = [zi[0] * y0, zi[1] * y0];
         }
-        cascade_in_place_rev(&self.sections, &mut self.state, ext);
-        Ok(&self.scratch[edge..edge + n])
+        cascade_in_place_rev(&self.sections, state, ext);
+        Ok(&scratch[edge..edge + n])
     }
 
     /// Zero-phase filters every channel of a channel-major window (`data[c·len + i]`,

@@ -118,6 +118,10 @@ fn filtfilt_matches_scipy_sosfiltfilt() {
         let mut z = x.clone();
         lp.filtfilt_in_place(&mut z).unwrap();
         assert_eq!(z, y);
+        // So does the shared (`&self`) form, in a scratch buffer left dirty by a longer
+        // signal: to the bit.
+        let mut scratch = vec![f64::NAN; 2 * x.len() + 100];
+        assert_eq!(lp.filtfilt_shared(x, &mut scratch).unwrap(), &y[..]);
     }
     eprintln!("worst filtfilt difference / peak: {worst:e}");
 }
@@ -166,6 +170,10 @@ fn short_signals_follow_scipys_rule() {
     }
     let mut lp = Lowpass::design(4, 6.0, 512.0).unwrap();
     assert!(lp.filtfilt(&[], &mut []).is_err());
+    assert_eq!(
+        lp.filtfilt_shared(&[1.0; 15], &mut Vec::new()),
+        Err(FilterError::SignalTooShort { len: 15, pad_len: 15 })
+    );
 }
 
 #[test]

@@ -1,25 +1,21 @@
-//! Zero-phase Butterworth low-pass (scipy `butter` + `sosfiltfilt`, via sci-rs 0.4.1).
+//! Zero-phase Butterworth low-pass (scipy `butter` + `sosfiltfilt`), the filter stage's own
+//! [`bwim_filter::Lowpass`] (sci-rs's design, scipy's passes, checked against scipy there).
 //!
 //! The identification filters its data and its models with the same [`Lowpass`], so a fitted
 //! model sees exactly the distortion the data saw. sosfiltfilt pads by odd reflection of
-//! 3·(2·sections + 1) samples and panics on shorter signals: [`Lowpass::apply`] checks first.
-
-use sci_rs::signal::filter::design::{
-    DigitalFilter, FilterBandType, FilterOutputType, Sos, butter_dyn,
-};
-use sci_rs::signal::filter::sosfiltfilt_dyn;
+//! 3·(2·sections + 1) samples and rejects shorter signals: [`Lowpass::apply`] says so.
 
 use crate::IdentifyError;
 
-/// A designed low-pass filter.
+/// A designed low-pass filter. `&self` filtering: one design serves every thread.
 #[derive(Debug, Clone)]
 pub struct Lowpass {
-    sos: Vec<Sos<f64>>,
-    cutoff_hz: f64,
+    inner: bwim_filter::Lowpass,
 }
 
 impl Lowpass {
-    /// Designs an `order`-th order Butterworth low-pass at `cutoff_hz` for rate `fs_hz`.
+    /// Designs an `order`-th order Butterworth low-pass at `cutoff_hz` (at most 0.95 of the
+    /// Nyquist frequency) for rate `fs_hz`.
     pub fn new(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<Self, IdentifyError> {
         let nyq = 0.5 * fs_hz;
         if !(cutoff_hz.is_finite() && cutoff_hz > 0.0 && order > 0) {
@@ -28,27 +24,19 @@ impl Lowpass {
             )));
         }
         let wn = cutoff_hz.min(0.95 * nyq);
-        match butter_dyn(
-            order,
-            vec![wn],
-            Some(FilterBandType::Lowpass),
-            Some(false),
-            Some(FilterOutputType::Sos),
-            Some(fs_hz),
-        ) {
-            DigitalFilter::Sos(s) => Ok(Lowpass { sos: s.sos, cutoff_hz: wn }),
-            _ => Err(IdentifyError::Numerics("butter did not return sections".into())),
-        }
+        let inner = bwim_filter::Lowpass::design(order, wn, fs_hz)
+            .map_err(|e| IdentifyError::Numerics(format!("low-pass design: {e}")))?;
+        Ok(Lowpass { inner })
     }
 
     /// The cut-off (Hz).
     pub fn cutoff_hz(&self) -> f64 {
-        self.cutoff_hz
+        self.inner.cutoff_hz()
     }
 
     /// Shortest signal the filter accepts.
     pub fn min_len(&self) -> usize {
-        3 * (2 * self.sos.len() + 1) + 1
+        self.inner.min_len()
     }
 
     /// Filters forward and backward.
@@ -60,7 +48,14 @@ impl Lowpass {
                 self.min_len()
             )));
         }
-        Ok(sosfiltfilt_dyn(x.iter(), &self.sos))
+        let mut buf = Vec::new();
+        self.inner
+            .filtfilt_shared(x, &mut buf)
+            .map_err(|e| IdentifyError::Numerics(format!("low-pass: {e}")))?;
+        let edge = self.inner.pad_len();
+        buf.truncate(edge + x.len());
+        buf.drain(..edge);
+        Ok(buf)
     }
 
     /// Standard deviation gain for white noise: sqrt(Σ h²) of the zero-phase impulse response.
