@@ -62,6 +62,17 @@ struct Rows {
     block: usize,
 }
 
+/// A fit's model beyond its signals and vehicles ([`Identifier::fit_signals`]): its rows
+/// (`None`: those the vehicles' responses cover, in the block means of
+/// [`Identifier::fit_block`]), each axle's load in time (a polynomial of `load_order`, or a
+/// B-spline of knots `spline` s apart) and one baseline constant per signal.
+#[derive(Debug, Clone, Copy)]
+struct Model {
+    crop: Option<Rows>,
+    spline: Option<f64>,
+    load_order: usize,
+}
+
 struct ChainCtx {
     chain: Chain,
     iso_basis: FitBasis,
@@ -261,6 +272,11 @@ impl Identifier {
                         f = g;
                     }
                     if let Some(g) = self.refine_gauge_speed(lv, &runs[lv.chain], &f, interferers) {
+                        f = g;
+                    }
+                    if let Some(g) =
+                        self.refine_load_slope(lv.chain, &runs[lv.chain], &f, groups, interferers)
+                    {
                         f = g;
                     }
                     if let Some(g) = self.refine_accel(lv.chain, &runs[lv.chain], &f, interferers) {
@@ -548,7 +564,7 @@ impl Identifier {
         v_filter: f64,
     ) -> Option<FitResult> {
         let ctx = &self.chains[ci];
-        self.fit_signals(ctx, &ctx.iso_basis, &run.iso_proj, vehicles, v_filter, 1, None, None)
+        self.fit_signals(ctx, &ctx.iso_basis, &run.iso_proj, vehicles, v_filter, self.model(None))
     }
 
     /// Like [`Self::fit_iso`] on fixed rows (crop and block size: fits compared by their
@@ -568,9 +584,7 @@ impl Identifier {
             &run.iso_proj,
             vehicles,
             v_filter,
-            1,
-            Some(crop),
-            None,
+            self.model(Some(crop)),
         )
     }
 
@@ -621,7 +635,13 @@ impl Identifier {
         (from, to)
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The site's fit model on rows `crop`: each axle's load a polynomial of
+    /// `load_variation_order`, no spline.
+    fn model(&self, crop: Option<Rows>) -> Model {
+        Model { crop, spline: None, load_order: self.settings.load_variation_order }
+    }
+
+    /// Fits `vehicles` on the fit signals `proj` of `basis` with `model`.
     fn fit_signals(
         &self,
         ctx: &ChainCtx,
@@ -629,10 +649,9 @@ impl Identifier {
         proj: &[Vec<f64>],
         vehicles: &[VehicleModel],
         v_filter: f64,
-        baseline_terms: usize,
-        crop: Option<Rows>,
-        spline: Option<f64>,
+        model: Model,
     ) -> Option<FitResult> {
+        let Model { crop, spline, load_order } = model;
         let s = &self.settings;
         let n = proj.first()?.len();
         let lp = match s.fit_lowpass_cycles {
@@ -691,7 +710,7 @@ impl Identifier {
             n_nuisance,
             lowpass: lp.as_ref(),
             s_ref,
-            load_order: s.load_variation_order,
+            load_order,
             spline: spline.map(|dt| {
                 let (a, b) = basis.responses.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
                     (a.min(r.support().0), b.max(r.support().1))
@@ -699,7 +718,7 @@ impl Identifier {
                 (((b - a) / (v_filter * dt)).ceil().max(1.0) as usize, (a, b))
             }),
             t_c: (ctx.chain.extent().1 - ctx.chain.extent().0) / (2.0 * v_filter),
-            baseline_terms,
+            baseline_terms: 1,
             v_bounds: (s.min_speed_mps, s.max_speed_mps),
             a_max: s.max_accel_mps2,
             max_iterations: s.fit_max_iterations,
@@ -1035,7 +1054,7 @@ impl Identifier {
         let ctx = &self.chains[ci];
         let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
         let all = with_interferers(VehicleModel::fixed(v, taus), interferers);
-        self.fit_signals(ctx, basis, proj, &all, v, 1, Some(crop), None)
+        self.fit_signals(ctx, basis, proj, &all, v, self.model(Some(crop)))
     }
 
     /// Whether every own axle of fit `f` is a possible axle: its load above
@@ -1123,9 +1142,7 @@ impl Identifier {
             proj,
             &all,
             f.vehicles[0].v,
-            1,
-            None,
-            Some(self.settings.global_load_knot_s),
+            Model { spline: Some(self.settings.global_load_knot_s), ..self.model(None) },
         )?;
         let (v0, v1) = (f.vehicles[0].v, g.vehicles[0].v);
         if (v1 - v0).abs() > 0.05 * v0 {
@@ -1167,7 +1184,7 @@ impl Identifier {
         let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
         let v_iso = own.v;
         let all = with_interferers(own, interferers);
-        let g = self.fit_signals(ctx, basis, proj, &all, v_iso, 1, None, None)?;
+        let g = self.fit_signals(ctx, basis, proj, &all, v_iso, self.model(None))?;
         let v_gauge = g.vehicles[0].v;
         if s.at_speed_bound(v_gauge) {
             return None;
@@ -1186,6 +1203,52 @@ impl Identifier {
         let all = with_interferers(own, interferers);
         let mut h = self.fit_iso(ci, run, &all, v)?;
         h.v_se[0] = (w_gauge + w_iso).powf(-0.5);
+        h.vehicles[0].taus.windows(2).all(|w| w[1] > w[0]).then_some(h)
+    }
+
+    /// Speed and passage times of fit `f` refitted with each axle's load a straight line in
+    /// time on every VSSB (`identify.load_slope_refit`): both models on every sample of the
+    /// vehicle's rows, speed and times free, the interferers held; the slope fit's speed and
+    /// times are kept when it wins by `load_slope_penalty`'s criterion over the constant
+    /// fit's effective rows, and the isolated fit is then redone at that speed (the record's
+    /// loads and standard errors are the constant-load model's). `None` (keep `f`) when the
+    /// test is off or the site already fits a load polynomial, when a fit fails, ends at a
+    /// speed bound or disorders the axles, or when the slope does not win.
+    fn refine_load_slope(
+        &self,
+        ci: usize,
+        run: &ChainRun,
+        f: &FitResult,
+        groups: &[Vec<usize>],
+        interferers: &[VehicleModel],
+    ) -> Option<FitResult> {
+        let s = &self.settings;
+        if !s.load_slope_refit || s.load_variation_order > 0 || groups.iter().any(|g| g.len() > 1) {
+            return None;
+        }
+        let ctx = &self.chains[ci];
+        let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
+        let v0 = own.v;
+        let n = run.iso_proj.first()?.len();
+        let (from, to) = self.crop_for(ctx, &ctx.iso_basis, std::slice::from_ref(&own), v0, 0.0, n);
+        let crop = Some(Rows { from, to, block: 1 });
+        let all = with_interferers(own, interferers);
+        let fit = |order: usize| {
+            let (b, p) = (&ctx.iso_basis, &run.iso_proj);
+            self.fit_signals(ctx, b, p, &all, v0, Model { load_order: order, ..self.model(crop) })
+        };
+        let (constant, sloped) = (fit(0)?, fit(1)?);
+        let veh = &sloped.vehicles[0];
+        if s.at_speed_bound(veh.v)
+            || !veh.taus.windows(2).all(|w| w[1] > w[0])
+            || !beats(&sloped, &constant, s.load_slope_penalty, false)
+        {
+            return None;
+        }
+        let own = VehicleModel { speed_free: false, ..veh.clone() };
+        let all = with_interferers(own, interferers);
+        let mut h = self.fit_iso(ci, run, &all, veh.v)?;
+        h.v_se[0] = sloped.v_se[0];
         h.vehicles[0].taus.windows(2).all(|w| w[1] > w[0]).then_some(h)
     }
 
@@ -1293,7 +1356,7 @@ impl Identifier {
             let own =
                 VehicleModel { free: true, speed_free: false, accel_free: false, ..veh.clone() };
             let times = self
-                .fit_signals(ctx, &basis, &proj, std::slice::from_ref(&own), v, 1, None, None)
+                .fit_signals(ctx, &basis, &proj, std::slice::from_ref(&own), v, self.model(None))
                 .map(|g| {
                     combine(&g.vehicles[0].taus)
                         .iter()

@@ -178,6 +178,23 @@ pub struct IdentifySettings {
     /// Step of the outer-axle test's search over the extra axle's spacing (m); the best is
     /// then refined to a fifth of it.
     pub outer_axle_step_m: f64,
+    /// After the axles are chosen, refit the vehicle with each axle's load a straight line in
+    /// time on every VSSB (`load_variation_order` 1, every sample) and keep that fit's speed
+    /// and passage times when it beats the constant-load fit on the same rows by the
+    /// criterion with `load_slope_penalty` over the effective rows. A dynamic load that
+    /// changes within one VSSB crossing (bounce of a light truck, a few Hz) shifts the
+    /// constant-load triangles' fitted times; the slope absorbs that shift, at the cost of
+    /// timing variance under noise, hence the test. Only for vehicles without an axle group
+    /// (the slopes of axles closer than the VSSB resolution trade with their times). Default
+    /// off: measured on 720 single-truck cases (`bwim eval --seeds 2 --no-two-trucks
+    /// --no-accel --no-following`, `identify/NOTES.md` session 20) it cuts the 25 m/s
+    /// resonance (3-axle truck, average road, noise 0: +12.9 → +2.4 %) and the noise-0
+    /// spacing p95 (7.8 → 6.8 %) but costs at 5 % noise (speed p90 6.1 → 7.2 %, p95
+    /// 9.9 → 11.6 %: a light truck at 10 m/s takes slopes that fit its noise).
+    pub load_slope_refit: bool,
+    /// Multiplier of the BIC penalty ln N per parameter in `load_slope_refit`'s test (the
+    /// likelihood over the fit's N rows). 0 or positive; default 1.
+    pub load_slope_penalty: f64,
     /// Consecutive axles closer than this are one reported position (an axle group the VSSB
     /// cannot separate); `None` = the chain's smallest gauge spacing (the VSSB's resolution).
     pub group_max_spacing_m: Option<f64>,
@@ -294,6 +311,8 @@ impl Default for IdentifySettings {
             outer_axle_test: true,
             gauge_speed: true,
             gauge_speed_max_z: 6.0,
+            load_slope_refit: false,
+            load_slope_penalty: 1.0,
             outer_axle_penalty: 0.5,
             outer_axle_step_m: 1.0,
             group_max_spacing_m: None,
@@ -393,6 +412,12 @@ impl IdentifySettings {
                     format!("must lie in [0, 1), got {v}"),
                 ));
             }
+        }
+        if !(self.load_slope_penalty.is_finite() && self.load_slope_penalty >= 0.0) {
+            return Err(SiteError::invalid(
+                "identify.load_slope_penalty",
+                format!("must be 0 or positive, got {}", self.load_slope_penalty),
+            ));
         }
         if !(self.accel_min_z.is_finite() && self.accel_min_z >= 0.0) {
             return Err(SiteError::invalid(
