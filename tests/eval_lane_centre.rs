@@ -305,3 +305,42 @@ fn a_steer_read_merged_with_the_tandem_is_split_off() {
     assert_eq!(n, 16);
     assert!(ok >= 8, "every position found in {ok} of {n} runs at 10 % noise");
 }
+
+/// A 3-axle truck at 10 m/s on the very good road under 10 % noise (the matrix's seed 5 at its
+/// third noise level): the step-2 fits read its steer axle at 6.8 m/s, the clustering started a
+/// vehicle at the tandem, and the front part's final fit took a tandem axle at that speed — two
+/// records, 35 kN and 284 kN, the heavy one an unflagged phantom. The final fits now join two
+/// vehicles of one chain that overlap (`Identifier::join_cut_vehicles`): one record of its
+/// three positions and its weight.
+#[test]
+fn a_truck_cut_in_two_by_the_clustering_is_one_record() {
+    let report = eval_json(
+        "cut",
+        &[
+            "--trucks",
+            "3-axle",
+            "--speeds",
+            "10",
+            "--roads",
+            "very-good",
+            "--loadings",
+            "lane1-centre",
+            "--seeds",
+            "5",
+            "--no-two-trucks",
+            "--no-accel",
+            "--no-following",
+        ],
+    );
+    let cases = report["case_results"].as_array().expect("case_results");
+    let case = cases
+        .iter()
+        .find(|c| c["scenario"]["seed"] == 5 && c["noise_pct"] == 10.0)
+        .expect("seed 5 at 10 % noise");
+    assert_eq!(case["phantoms"], 0, "{case:#}");
+    let v = &case["vehicles"][0];
+    assert_eq!(v["axle_count"], 3, "{v:#}");
+    let gvw = v["gvw_kn"].as_f64().expect("weighed");
+    let truth = v["gvw_true_kn"].as_f64().expect("true GVW");
+    assert!((gvw / truth - 1.0).abs() < 0.1, "GVW {gvw} kN of {truth}");
+}

@@ -53,6 +53,9 @@ use crate::window::Window;
 /// Axles of two vehicles closer than this (m) are one shared axle (not an interferer).
 const COINCIDENT_M: f64 = 0.1;
 
+/// Most times the final fits are redone after [`Identifier::join_cut_vehicles`] joined two.
+const MAX_JOIN_ROUNDS: usize = 2;
+
 /// Per-chain context prepared once per site.
 /// The samples a fit uses: window samples `from..to`, averaged in blocks of `block`.
 #[derive(Debug, Clone, Copy)]
@@ -231,7 +234,7 @@ impl Identifier {
         }
         // Step 3: lane decision.
         let amps = self.chain_amplitudes(&runs, &uaxles);
-        let lane_vehicles = self.lone_axles(self.decide_lanes(&uaxles, &amps), &uaxles, &amps);
+        let mut lane_vehicles = self.lone_axles(self.decide_lanes(&uaxles, &amps), &uaxles, &amps);
         // Step 4: final fits.
         let mut out = Vec::new();
         if s.speed_method == SpeedMethod::ModelFit {
@@ -246,23 +249,46 @@ impl Identifier {
                 })
                 .collect();
             type Kept = (FitResult, Vec<Vec<usize>>, Vec<VehicleModel>);
-            let mut results: Vec<Option<Kept>> = vec![None; lane_vehicles.len()];
-            // Interferers use the other vehicles' refined times: repeat when there are several.
-            let passes = if lane_vehicles.len() > 1 { s.interferer_passes } else { 1 };
-            for pass in 0..passes {
-                // The outer-axle test (costly with many interferers) in the last round only.
-                let outer = pass + 1 == passes;
-                for (k, lv) in lane_vehicles.iter().enumerate() {
-                    let interferers = self.interferers(lv.chain, k, &lane_vehicles, &params);
-                    let own = VehicleModel::free(params[k].0, params[k].1.clone());
-                    let run = &runs[lv.chain];
-                    if let Some((f, groups)) =
-                        self.refine_vehicle(lv.chain, run, own, interferers.clone(), outer)
-                    {
-                        params[k] = (f.vehicles[0].v, f.vehicles[0].taus.clone());
-                        results[k] = Some((f, groups, interferers));
+            let mut results: Vec<Option<Kept>>;
+            // A vehicle cut in two by the clustering (its front read at a wrong speed before
+            // the final fit) is joined once the fits agree on the speed, and fitted again.
+            let mut joins = 0;
+            loop {
+                results = vec![None; lane_vehicles.len()];
+                // Interferers use the other vehicles' refined times: repeat when there are
+                // several.
+                let passes = if lane_vehicles.len() > 1 { s.interferer_passes } else { 1 };
+                for pass in 0..passes {
+                    // The outer-axle test (costly with many interferers) in the last round only.
+                    let outer = pass + 1 == passes;
+                    for (k, lv) in lane_vehicles.iter().enumerate() {
+                        let interferers = self.interferers(lv.chain, k, &lane_vehicles, &params);
+                        let own = VehicleModel::free(params[k].0, params[k].1.clone());
+                        let run = &runs[lv.chain];
+                        if let Some((f, groups)) =
+                            self.refine_vehicle(lv.chain, run, own, interferers.clone(), outer)
+                        {
+                            params[k] = (f.vehicles[0].v, f.vehicles[0].taus.clone());
+                            results[k] = Some((f, groups, interferers));
+                        }
                     }
                 }
+                let loads: Vec<f64> = results
+                    .iter()
+                    .map(|r| r.as_ref().map_or(0.0, |(f, _, _)| f.amplitudes[0].iter().sum()))
+                    .collect();
+                if joins >= MAX_JOIN_ROUNDS
+                    || !self.join_cut_vehicles(
+                        &mut lane_vehicles,
+                        &mut params,
+                        &loads,
+                        &uaxles,
+                        &amps,
+                    )
+                {
+                    break;
+                }
+                joins += 1;
             }
             for (k, lv) in lane_vehicles.iter().enumerate() {
                 if let Some((f, groups, interferers)) = &results[k] {
@@ -308,6 +334,53 @@ impl Identifier {
         let mut out = self.sort_out_echoes(out);
         out.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.t0_s.total_cmp(&b.t0_s)));
         Ok(out)
+    }
+
+    /// Joins two vehicles of one chain that the final fits left overlapping (the first axle
+    /// of one at or before the last of the other: impossible in one lane): one vehicle the
+    /// step-2 fits had cut in two (under noise a light steer axle's seed speed can be far off,
+    /// the clustering, [`Self::decide_lanes`], then starts a vehicle at the next axle, and the
+    /// front part's final fit takes one of the rear part's axles at its wrong speed).
+    /// Vehicles that do not overlap stay apart, however close: a truck following another at
+    /// the same speed is split or kept by the weighing's class test. The joined vehicle starts
+    /// from the speed of the part of the larger summed load `loads` (the first on a tie) with
+    /// both parts' passage times. Whether anything was joined.
+    fn join_cut_vehicles(
+        &self,
+        lvs: &mut Vec<LaneVehicle>,
+        params: &mut Vec<(f64, Vec<f64>)>,
+        loads: &[f64],
+        ua: &[UAxle],
+        amps: &[Vec<f64>],
+    ) -> bool {
+        let s = &self.settings;
+        let mut order: Vec<usize> = (0..lvs.len()).filter(|&k| !params[k].1.is_empty()).collect();
+        order.sort_by(|&a, &b| {
+            lvs[a].chain.cmp(&lvs[b].chain).then(params[a].1[0].total_cmp(&params[b].1[0]))
+        });
+        let pair = order.windows(2).find_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let ((_, ta), (_, tb)) = (&params[a], &params[b]);
+            let (last, first) = (ta.last()?, tb.first()?);
+            let same_chain = lvs[a].chain == lvs[b].chain;
+            let room = ta.len() + tb.len() <= s.max_axles;
+            (same_chain && room && first <= last).then_some((a, b))
+        });
+        let Some((a, b)) = pair else { return false };
+        let (lb, mut pb) = (lvs[b].clone(), params[b].clone());
+        let v = if loads[b] > loads[a] { pb.0 } else { params[a].0 };
+        let lv = &mut lvs[a];
+        lv.axles.extend(lb.axles);
+        lv.axles.sort_by(|&x, &y| ua[x].t_entry.total_cmp(&ua[y].t_entry));
+        lv.cross_ratio = cross_ratio(amps, lv.chain, &lv.axles);
+        lv.speed = Some(v);
+        let p = &mut params[a];
+        p.0 = v;
+        p.1.append(&mut pb.1);
+        p.1.sort_by(f64::total_cmp);
+        lvs.remove(b);
+        params.remove(b);
+        true
     }
 
     fn merge_axle(&self, list: &mut Vec<UAxle>, cand: UAxle) {
