@@ -223,7 +223,7 @@ impl HealthChecker {
             noise_sigma_microstrain: f64::NAN,
             ..ChannelHealth::default()
         };
-        let mut sorted: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
+        let sorted = sorted_finite(x);
         h.non_finite = x.len() - sorted.len();
         if h.non_finite > 0 {
             h.flags |= health_flags::NON_FINITE;
@@ -231,7 +231,6 @@ impl HealthChecker {
         if sorted.is_empty() {
             return (h, false);
         }
-        sort_total(&mut sorted);
         let nf = sorted.len();
         let (lo, hi) = (sorted[0], sorted[nf - 1]);
         let rest = shorth(&sorted, self.s.saturation_rest_fraction).map_or(lo, |(loc, _)| loc);
@@ -278,11 +277,15 @@ impl HealthChecker {
         // Spikes (Hampel). σ first, so that a sample whose distance to its window's extremes
         // is within the limit is passed without its median: the median lies between them, so
         // |xᵢ − μᵢ| cannot exceed that distance (floating-point subtraction is monotone).
-        let d: Vec<f64> =
-            x.windows(3).map(|t| t[2] - 2.0 * t[1] + t[0]).filter(|v| v.is_finite()).collect();
-        let d_med = median_of(&d);
-        let dev: Vec<f64> = d.iter().map(|v| (v - d_med).abs()).collect();
-        let sigma = 1.4826 * median_of(&dev) / 6f64.sqrt();
+        let mut d: Vec<i64> = x
+            .windows(3)
+            .map(|t| t[2] - 2.0 * t[1] + t[0])
+            .filter(|v| v.is_finite())
+            .map(key)
+            .collect();
+        let d_med = median_of_keys(&mut d);
+        let mut dev: Vec<i64> = d.iter().map(|&k| key((value_of(k) - d_med).abs())).collect();
+        let sigma = 1.4826 * median_of_keys(&mut dev) / 6f64.sqrt();
         h.noise_sigma_microstrain = sigma;
         // With no σ (fewer than three consecutive finite samples) the floor alone decides.
         let limit = (self.s.spike_sigmas * sigma).max(self.s.spike_min_microstrain);
@@ -311,8 +314,8 @@ impl HealthChecker {
                 continue;
             }
             win.clear();
-            win.extend(around.iter().copied().filter(|v| v.is_finite()));
-            if (xi - median_of(&win)).abs() > limit {
+            win.extend(around.iter().copied().filter(|v| v.is_finite()).map(key));
+            if (xi - median_of_keys(&mut win)).abs() > limit {
                 h.spike_samples.push(i);
             }
         }
@@ -324,39 +327,38 @@ impl HealthChecker {
 }
 
 /// `f64::total_cmp`'s order as an integer order: the sign-magnitude bits flipped to two's
-/// complement, as `total_cmp` does. Its own inverse (it keeps the sign bit).
-fn total_key(b: i64) -> i64 {
+/// complement, as `total_cmp` does (its own inverse: it keeps the sign bit). Sorts and
+/// selections on the keys compare without a closure, and equal keys are equal bits, so an
+/// unstable sort gives the stable one's result.
+fn flip(b: i64) -> i64 {
     b ^ ((((b >> 63) as u64) >> 1) as i64)
 }
 
-/// The integer keys of `v` (see [`total_key`]): sorts and selections on them compare without
-/// a closure, and equal keys are equal bits, so an unstable sort gives the stable one's result.
-fn keys_of(v: &[f64]) -> Vec<i64> {
-    v.iter().map(|x| total_key(x.to_bits() as i64)).collect()
+/// The key of `x` in [`f64::total_cmp`]'s order (see [`flip`]).
+fn key(x: f64) -> i64 {
+    flip(x.to_bits() as i64)
 }
 
-/// The value of a key of [`keys_of`].
+/// The value of a [`key`].
 fn value_of(k: i64) -> f64 {
-    f64::from_bits(total_key(k) as u64)
+    f64::from_bits(flip(k) as u64)
 }
 
-/// Sorts `v` ascending in [`f64::total_cmp`]'s order.
-fn sort_total(v: &mut [f64]) {
-    let mut keys = keys_of(v);
+/// The finite values of `x`, ascending.
+fn sorted_finite(x: &[f64]) -> Vec<f64> {
+    let mut keys: Vec<i64> = x.iter().copied().filter(|v| v.is_finite()).map(key).collect();
     keys.sort_unstable();
-    for (x, k) in v.iter_mut().zip(keys) {
-        *x = value_of(k);
-    }
+    keys.into_iter().map(value_of).collect()
 }
 
-/// Median of `v` in [`f64::total_cmp`]'s order (mean of the two middle values for an even
-/// count; NaN if empty), by selection (O(n)): the values of the middle ranks of the sorted `v`.
-fn median_of(v: &[f64]) -> f64 {
-    let n = v.len();
+/// Median of the values of `keys` (mean of the two middle ones for an even count; NaN if
+/// empty), by selection (O(n), the keys reordered): the values of the middle ranks of the
+/// sorted values.
+fn median_of_keys(keys: &mut [i64]) -> f64 {
+    let n = keys.len();
     if n == 0 {
         return f64::NAN;
     }
-    let mut keys = keys_of(v);
     let (below, mid, _) = keys.select_nth_unstable(n / 2);
     let mid = value_of(*mid);
     if n % 2 == 1 {
@@ -446,7 +448,8 @@ mod tests {
     const NOISE: f64 = 0.1;
 
     /// The key-based sort and median give the values of a stable `total_cmp` sort, signed
-    /// zeros, infinities and repeats included, for odd and even counts.
+    /// zeros, infinities and repeats included, for odd and even counts (the sort keeps the
+    /// finite values only).
     #[test]
     fn sort_and_median_follow_total_cmp() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -463,14 +466,15 @@ mod tests {
             }
             let mut want = v.clone();
             want.sort_by(f64::total_cmp);
-            let mut got = v.clone();
-            sort_total(&mut got);
+            // −∞ is not finite: `sorted_finite` leaves it out.
+            let finite: Vec<f64> = want.iter().copied().filter(|x| x.is_finite()).collect();
             let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&got), bits(&want), "n = {n}");
+            assert_eq!(bits(&sorted_finite(&v)), bits(&finite), "n = {n}");
             let m = if n % 2 == 1 { want[n / 2] } else { 0.5 * (want[n / 2 - 1] + want[n / 2]) };
-            assert_eq!(median_of(&v).to_bits(), m.to_bits(), "n = {n}");
+            let mut keys: Vec<i64> = v.iter().map(|&x| key(x)).collect();
+            assert_eq!(median_of_keys(&mut keys).to_bits(), m.to_bits(), "n = {n}");
         }
-        assert!(median_of(&[]).is_nan());
+        assert!(median_of_keys(&mut []).is_nan());
     }
 
     /// Truth and a noisy copy of a simulated-looking 4 s window: a smooth bump per channel

@@ -164,14 +164,10 @@ impl Lowpass {
         Ok(())
     }
 
-    /// Runs [`Lowpass::filtfilt_shared`] in the scratch buffer held by `self` and returns the
-    /// filtered samples (the middle of the scratch buffer).
+    /// Runs [`zero_phase`] in the scratch buffer held by `self` and returns the filtered
+    /// samples (the middle of the scratch buffer).
     fn load(&mut self, x: &[f64]) -> Result<&[f64], FilterError> {
-        let mut scratch = std::mem::take(&mut self.scratch);
-        let done = self.filtfilt_shared(x, &mut scratch).map(|_| ());
-        self.scratch = scratch;
-        done?;
-        Ok(&self.scratch[self.pad_len..self.pad_len + x.len()])
+        zero_phase(&self.sections, &self.zi, self.pad_len, x, &mut self.scratch)
     }
 
     /// Zero-phase filters `x` in `scratch` (grown as needed, never shrunk) and returns the
@@ -182,39 +178,7 @@ impl Lowpass {
         x: &[f64],
         scratch: &'s mut Vec<f64>,
     ) -> Result<&'s [f64], FilterError> {
-        let n = x.len();
-        let edge = self.pad_len;
-        if n <= edge {
-            return Err(FilterError::SignalTooShort { len: n, pad_len: edge });
-        }
-        let total = n + 2 * edge;
-        if scratch.len() < total {
-            scratch.resize(total, 0.0);
-        }
-        let ext = &mut scratch[..total];
-        // Odd extension (scipy's odd_ext).
-        let (x0, xl) = (x[0], x[n - 1]);
-        for i in 0..edge {
-            ext[i] = 2.0 * x0 - x[edge - i];
-            ext[edge + n + i] = 2.0 * xl - x[n - 2 - i];
-        }
-        ext[edge..edge + n].copy_from_slice(x);
-        // One state pair per section (at most MAX_ORDER / 2 + 1 sections).
-        let mut buf = [[0.0; 2]; MAX_ORDER / 2 + 1];
-        let state = &mut buf[..self.sections.len()];
-        // Forward pass from the steady state of ext[0].
-        let e0 = ext[0];
-        for (z, zi) in state.iter_mut().zip(&self.zi) {
-            *z = [zi[0] * e0, zi[1] * e0];
-        }
-        cascade_in_place(&self.sections, state, ext);
-        // Backward pass from the steady state of the forward output's last sample.
-        let y0 = ext[total - 1];
-        for (z, zi) in state.iter_mut().zip(&self.zi) {
-            *z = [zi[0] * y0, zi[1] * y0];
-        }
-        cascade_in_place_rev(&self.sections, state, ext);
-        Ok(&scratch[edge..edge + n])
+        zero_phase(&self.sections, &self.zi, self.pad_len, x, scratch)
     }
 
     /// Zero-phase filters every channel of a channel-major window (`data[c·len + i]`,
@@ -244,4 +208,47 @@ impl Lowpass {
         }
         Ok(())
     }
+}
+
+/// scipy's `sosfiltfilt` of `x` through `sections` (steady states `zi`, `edge` samples of odd
+/// padding at each end) in `scratch`: returns the filtered samples, the middle of it.
+fn zero_phase<'s>(
+    sections: &[Biquad],
+    zi: &[[f64; 2]],
+    edge: usize,
+    x: &[f64],
+    scratch: &'s mut Vec<f64>,
+) -> Result<&'s [f64], FilterError> {
+    let n = x.len();
+    if n <= edge {
+        return Err(FilterError::SignalTooShort { len: n, pad_len: edge });
+    }
+    let total = n + 2 * edge;
+    if scratch.len() < total {
+        scratch.resize(total, 0.0);
+    }
+    let ext = &mut scratch[..total];
+    // Odd extension (scipy's odd_ext).
+    let (x0, xl) = (x[0], x[n - 1]);
+    for i in 0..edge {
+        ext[i] = 2.0 * x0 - x[edge - i];
+        ext[edge + n + i] = 2.0 * xl - x[n - 2 - i];
+    }
+    ext[edge..edge + n].copy_from_slice(x);
+    // One state pair per section (at most MAX_ORDER / 2 + 1 sections).
+    let mut buf = [[0.0; 2]; MAX_ORDER / 2 + 1];
+    let state = &mut buf[..sections.len()];
+    // Forward pass from the steady state of ext[0].
+    let e0 = ext[0];
+    for (z, zi) in state.iter_mut().zip(zi) {
+        *z = [zi[0] * e0, zi[1] * e0];
+    }
+    cascade_in_place(sections, state, ext);
+    // Backward pass from the steady state of the forward output's last sample.
+    let y0 = ext[total - 1];
+    for (z, zi) in state.iter_mut().zip(zi) {
+        *z = [zi[0] * y0, zi[1] * y0];
+    }
+    cascade_in_place_rev(sections, state, ext);
+    Ok(&scratch[edge..edge + n])
 }

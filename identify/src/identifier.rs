@@ -251,7 +251,7 @@ impl Identifier {
             type Kept = (FitResult, Vec<Vec<usize>>, Vec<VehicleModel>);
             let mut results: Vec<Option<Kept>>;
             // A vehicle cut in two by the clustering (its front read at a wrong speed before
-            // the final fit) is joined once the fits agree on the speed, and fitted again.
+            // the final fit) is joined when the two parts' fits overlap, and fitted again.
             let mut joins = 0;
             loop {
                 results = vec![None; lane_vehicles.len()];
@@ -367,8 +367,9 @@ impl Identifier {
             (same_chain && room && first <= last).then_some((a, b))
         });
         let Some((a, b)) = pair else { return false };
-        let (lb, mut pb) = (lvs[b].clone(), params[b].clone());
-        let v = if loads[b] > loads[a] { pb.0 } else { params[a].0 };
+        let v = if loads[b] > loads[a] { params[b].0 } else { params[a].0 };
+        let (lb, mut pb) = (lvs.remove(b), params.remove(b));
+        let a = if b < a { a - 1 } else { a };
         let lv = &mut lvs[a];
         lv.axles.extend(lb.axles);
         lv.axles.sort_by(|&x, &y| ua[x].t_entry.total_cmp(&ua[y].t_entry));
@@ -378,8 +379,6 @@ impl Identifier {
         p.0 = v;
         p.1.append(&mut pb.1);
         p.1.sort_by(f64::total_cmp);
-        lvs.remove(b);
-        params.remove(b);
         true
     }
 
@@ -1282,8 +1281,9 @@ impl Identifier {
     /// Speed and passage times of fit `f` refitted with each axle's load a straight line in
     /// time on every VSSB (`identify.load_slope_refit`): both models on every sample of the
     /// vehicle's rows, speed and times free, the interferers held; the slope fit's speed and
-    /// times are kept when it wins by `load_slope_penalty`'s criterion over the constant
-    /// fit's effective rows, and the isolated fit is then redone at that speed (the record's
+    /// times are kept when it wins by `load_slope_penalty`'s criterion over the fits' N rows
+    /// (over the effective rows the test refuses every noise-free case: their residual is
+    /// model error), and the isolated fit is then redone at that speed (the record's
     /// loads and standard errors are the constant-load model's). `None` (keep `f`) when the
     /// test is off or the site already fits a load polynomial, when a fit fails, ends at a
     /// speed bound or disorders the axles, or when the slope does not win.

@@ -181,7 +181,7 @@ pub struct IdentifySettings {
     /// After the axles are chosen, refit the vehicle with each axle's load a straight line in
     /// time on every VSSB (`load_variation_order` 1, every sample) and keep that fit's speed
     /// and passage times when it beats the constant-load fit on the same rows by the
-    /// criterion with `load_slope_penalty` over the effective rows. A dynamic load that
+    /// criterion with `load_slope_penalty` over their N rows. A dynamic load that
     /// changes within one VSSB crossing (bounce of a light truck, a few Hz) shifts the
     /// constant-load triangles' fitted times; the slope absorbs that shift, at the cost of
     /// timing variance under noise, hence the test. Only for vehicles without an axle group
@@ -413,17 +413,15 @@ impl IdentifySettings {
                 ));
             }
         }
-        if !(self.load_slope_penalty.is_finite() && self.load_slope_penalty >= 0.0) {
-            return Err(SiteError::invalid(
-                "identify.load_slope_penalty",
-                format!("must be 0 or positive, got {}", self.load_slope_penalty),
-            ));
-        }
-        if !(self.accel_min_z.is_finite() && self.accel_min_z >= 0.0) {
-            return Err(SiteError::invalid(
-                "identify.accel_min_z",
-                format!("must be 0 or positive, got {}", self.accel_min_z),
-            ));
+        for (name, v) in
+            [("load_slope_penalty", self.load_slope_penalty), ("accel_min_z", self.accel_min_z)]
+        {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SiteError::invalid(
+                    format!("identify.{name}"),
+                    format!("must be 0 or positive, got {v}"),
+                ));
+            }
         }
         if let Some(c) = self.fit_lowpass_cycles
             && !(c.is_finite() && c > 0.0)
@@ -475,5 +473,29 @@ impl IdentifySettings {
             return Err(SiteError::invalid("identify.fit_max_iterations", "must be positive"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The penalties that may be 0 are refused below it, naming the key.
+    #[test]
+    fn non_negative_settings_refuse_negative_values_by_name() {
+        for name in ["load_slope_penalty", "accel_min_z"] {
+            let mut s = IdentifySettings::default();
+            match name {
+                "load_slope_penalty" => s.load_slope_penalty = 0.0,
+                _ => s.accel_min_z = 0.0,
+            }
+            assert!(s.validate().is_ok(), "{name} = 0");
+            match name {
+                "load_slope_penalty" => s.load_slope_penalty = -1.0,
+                _ => s.accel_min_z = -1.0,
+            }
+            let err = s.validate().expect_err("a negative value").to_string();
+            assert!(err.contains(&format!("identify.{name}")), "{err}");
+        }
     }
 }
