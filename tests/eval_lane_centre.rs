@@ -6,7 +6,8 @@
 //! phantom, lane 1, no `lane_uncertain` flag, the class of the true axles (the 2- and 3-axle
 //! trucks; the 5-axle truck's tridem is one unresolved position, so it is not classed right).
 //! The same trucks at the centre of the roadway straddle both lanes: each record is flagged
-//! `lane_uncertain`. Measured with the command below (release): speed ≤ 0.07 %, spacings
+//! `lane_uncertain`, and read within the same speed and spacing bounds (with the lines of its
+//! lateral position; with the lane centres' −0.5 … −1.1 %). Measured with the command below (release): speed ≤ 0.07 %, spacings
 //! ≤ 0.06 %, GVW ≤ 0.3 %; with the triangle responses of Eq. 11 alone (a site file with
 //! `use_channel_influence_lines = false`, `--site`) the same cases read 0.7–1.7 % fast, so the
 //! bounds fail if the influence-line path is lost.
@@ -100,6 +101,14 @@ fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
                 "{truck}: straddling, not flagged: {}",
                 v["flags"]
             );
+            // Read with the lines of where it drives (`identify.lateral_stations`): with the
+            // lane centres' lines these read −0.5 … −1.1 % in speed.
+            let speed = v["speed_err_pct"].as_f64().expect("speed error");
+            assert!(speed.abs() <= 0.5, "{truck} at the roadway centre: speed {speed:+.3} %");
+            for e in v["spacing_err_pct"].as_array().expect("spacing errors") {
+                let e = e.as_f64().expect("spacing error");
+                assert!(e.abs() <= 0.5, "{truck} at the roadway centre: spacing {e:+.3} %");
+            }
             continue;
         }
         assert_eq!(case["phantoms"], 0, "{truck}: phantom records");

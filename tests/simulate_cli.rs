@@ -43,9 +43,26 @@ fn simulate_writes_consistent_site_recordings_and_truth() {
     let site = bwim_site::load(&out.join("site.toml")).expect("site.toml loads with il.toml");
     assert_eq!(site.channels.len(), 10);
     assert_eq!(site.sample_rate_hz, 512.0);
-    // Per lane: the weighing sum and one line per weighing or identification (VSSB) channel:
-    // the four midspan gauges plus girder 2's or 3's other three chain gauges.
-    assert_eq!(site.weigh.influence_lines.len(), 2 * (1 + 4 + 3));
+    // Per lane at its centre: the weighing sum and one line per channel any lane weighs with
+    // or identifies from (the four midspan gauges and both chains' other three gauges); and
+    // the same ten channels at each of its lateral stations.
+    let centre = |l: &&bwim_site::InfluenceLine| l.lateral_y_m.is_none();
+    assert_eq!(site.weigh.influence_lines.iter().filter(centre).count(), 2 * (1 + 10));
+    let settings = bwim_sim::InfluenceLineSettings::default();
+    for lane in &site.lanes {
+        let stations = settings.lateral_stations(lane.centre_y_m, site.bridge.width_m);
+        assert!(stations.len() >= 20, "lane {}: {stations:?}", lane.id);
+        for y in &stations {
+            let at: Vec<_> = site
+                .weigh
+                .influence_lines
+                .iter()
+                .filter(|l| l.lane == lane.id && l.lateral_y_m == Some(*y))
+                .collect();
+            assert_eq!(at.len(), 10, "lane {} station {y}", lane.id);
+            assert!(at.iter().all(|l| l.channel.is_some()), "a station's lines are channels'");
+        }
+    }
     for lane in &site.lanes {
         assert!(
             site.weigh.influence_lines.iter().any(|l| l.lane == lane.id && l.channel.is_none())

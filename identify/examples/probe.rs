@@ -28,13 +28,14 @@ fn main() {
     let w = Window::raw(site.sample_rate_hz, &data);
     for v in id.identify(&w).unwrap() {
         println!(
-            "lane {} v {:.3} n {} sp {:?} amps {:?} cross {:.3}",
+            "lane {} v {:.3} n {} sp {:?} amps {:?} cross {:.3} y {:?}",
             v.lane,
             v.speed_mps,
             v.axle_count,
             v.spacings_m,
             v.amplitudes,
-            v.quality.cross_lane_ratio
+            v.quality.cross_lane_ratio,
+            v.quality.lateral_y_m
         );
     }
 }

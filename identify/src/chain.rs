@@ -324,15 +324,27 @@ impl Chain {
     /// (µε per kN, linear between the ordinates), from the site's per-channel lines; `None`
     /// unless every gauge of the chain has one.
     pub fn gauge_lines(&self, site: &Site) -> Option<Vec<Pwl>> {
-        self.channels
+        self.lines_for(site, &self.channels, None)
+    }
+
+    /// The influence lines of site channels `channels` for a load in this lane at lateral
+    /// station `lateral_y_m` (`None`: the lane's centre line), as functions of this chain's
+    /// travel position (µε per kN); `None` unless every channel has one there.
+    pub fn lines_for(
+        &self,
+        site: &Site,
+        channels: &[usize],
+        lateral_y_m: Option<f64>,
+    ) -> Option<Vec<Pwl>> {
+        channels
             .iter()
             .map(|&c| {
                 let name = &site.channels[c].name;
-                let il = site
-                    .weigh
-                    .influence_lines
-                    .iter()
-                    .find(|il| il.lane == self.lane && il.channel.as_deref() == Some(name))?;
+                let il = site.weigh.influence_lines.iter().find(|il| {
+                    il.lane == self.lane
+                        && il.channel.as_deref() == Some(name)
+                        && il.lateral_y_m == lateral_y_m
+                })?;
                 let n = il.microstrain_per_kn.len();
                 if n < 2 || il.dx_m.is_nan() || il.dx_m <= 0.0 {
                     return None;
@@ -352,6 +364,22 @@ impl Chain {
                 )
             })
             .collect()
+    }
+
+    /// The lateral stations of this lane's lines (`lateral_y_m` of the site's per-channel
+    /// lines, m from the left kerb) at which every gauge of the chain has a line, increasing.
+    pub fn lateral_stations(&self, site: &Site) -> Vec<f64> {
+        let mut ys: Vec<f64> = site
+            .weigh
+            .influence_lines
+            .iter()
+            .filter(|il| il.lane == self.lane && il.channel.is_some())
+            .filter_map(|il| il.lateral_y_m)
+            .collect();
+        ys.sort_by(f64::total_cmp);
+        ys.dedup();
+        ys.retain(|&y| self.lines_for(site, &self.channels, Some(y)).is_some());
+        ys
     }
 
     /// Fit signals that cancel what is linear along the chain and the given mode shapes, with

@@ -35,6 +35,8 @@
 //! The paper's estimators (`PeakTimes`, `CrossCorrelation`) skip steps 2 and 4 and report the
 //! detection's figures (the lane decision uses the same amplitude rule).
 
+use std::ops::Deref;
+
 use bwim_site::{Direction, FitSignal, IdentifySettings, Site, SpeedMethod};
 
 use crate::IdentifyError;
@@ -45,8 +47,10 @@ use crate::chain::{Chain, FitBasis};
 use crate::detect::{Detection, detect, per_axle_speed};
 use crate::echo;
 use crate::fit::{FitResult, Problem, VehicleModel};
+use crate::lateral::{self, LateralVehicle};
 use crate::lowpass::Lowpass;
 use crate::motion::Trajectory;
+use crate::pwl::Pwl;
 use crate::vehicle::{Quality, VehicleAxles};
 use crate::window::Window;
 
@@ -84,7 +88,34 @@ struct ChainCtx {
     /// signals of the outer-axle test and the gauge speed (`None` without such lines or with
     /// both steps off, and then no window projects on it).
     gauge_basis: Option<FitBasis>,
+    /// The lane's centre lines of the identifier's lateral channels (`None` without them).
+    lateral_lines: Option<Vec<Pwl>>,
+    /// The lane's lateral stations (`None` without station lines or with the step off).
+    lateral: Option<Lateral>,
+    /// The isolated basis's mode shapes and transfer-force groups (for a station's basis).
+    modes: Vec<Vec<f64>>,
+    transfer: bool,
+    /// Whether the gauge basis is in use (outer-axle test or gauge speed).
+    gauge_steps: bool,
 }
+
+/// A lane's lateral stations (`identify.lateral_stations`).
+struct Lateral {
+    /// Station positions (m from the left kerb), increasing; one of them the lane's centre.
+    ys: Vec<f64>,
+    /// Index of the lane's centre in `ys`.
+    centre: usize,
+    /// Per station: the lines of the identifier's lateral channels (this chain's travel).
+    lines: Vec<Vec<Pwl>>,
+    /// Per station: the lines of the chain's own gauges (this chain's travel).
+    own: Vec<Vec<Pwl>>,
+}
+
+/// A vehicle's final fit, its reported groups and the interferers it was fitted with.
+type Kept = (FitResult, Vec<Vec<usize>>, Vec<VehicleModel>);
+
+/// A vehicle's isolated basis and gauge basis at its lateral position.
+type Bases = (FitBasis, Option<FitBasis>);
 
 /// The identification stage for one site.
 pub struct Identifier {
@@ -92,6 +123,9 @@ pub struct Identifier {
     fs: f64,
     n_channels: usize,
     chains: Vec<ChainCtx>,
+    /// Site channels of the lateral estimate: those with lines for every lane, at its centre
+    /// and its stations (empty: no estimate).
+    lateral_channels: Vec<usize>,
 }
 
 /// One axle in the lane decision (all chains merged).
@@ -113,6 +147,22 @@ struct ChainRun {
     det: Detection,
 }
 
+/// A chain's per-call data with the bases of one lateral station (the lane's centre, or the
+/// station a vehicle drives at: `identify.lateral_stations`); derefs to the data.
+#[derive(Clone, Copy)]
+struct RunView<'a> {
+    data: &'a ChainRun,
+    iso: &'a FitBasis,
+    gauge: Option<&'a FitBasis>,
+}
+
+impl Deref for RunView<'_> {
+    type Target = ChainRun;
+    fn deref(&self) -> &ChainRun {
+        self.data
+    }
+}
+
 /// A vehicle decided for a lane.
 #[derive(Debug, Clone)]
 struct LaneVehicle {
@@ -129,9 +179,24 @@ impl Identifier {
     pub fn new(site: &Site) -> Result<Self, IdentifyError> {
         site.validate().map_err(|e| IdentifyError::Site(e.to_string()))?;
         let s = site.identify.clone();
+        let all: Vec<Chain> =
+            (0..site.lanes.len()).map(|li| Chain::new(site, li)).collect::<Result<_, _>>()?;
+        let lateral_channels: Vec<usize> = if s.lateral_stations && s.use_channel_influence_lines {
+            (0..site.channels.len())
+                .filter(|&c| {
+                    all.iter().all(|ch| {
+                        let stations = ch.lateral_stations(site);
+                        std::iter::once(None)
+                            .chain(stations.into_iter().map(Some))
+                            .all(|y| ch.lines_for(site, &[c], y).is_some())
+                    })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut chains = Vec::new();
-        for li in 0..site.lanes.len() {
-            let chain = Chain::new(site, li)?;
+        for (li, chain) in all.into_iter().enumerate() {
             let needs_beam = s.nuisance_modes > 0 || s.fit_signal == FitSignal::IsolatedThenGlobal;
             let beam =
                 if needs_beam { Some(BeamModel::new(&site.bridge, &chain.x)?) } else { None };
@@ -143,6 +208,7 @@ impl Identifier {
             let lines = site_lines.as_deref().filter(|_| s.use_channel_influence_lines);
             let transfer = lines.is_none() || s.influence_lines_transfer_force;
             let iso_basis = chain.isolated_basis_with(&modes, lines, transfer)?;
+            let has_lateral = lateral_channels.len() >= 2 && lines.is_some();
             let gauge_steps = s.outer_axle_test || s.gauge_speed;
             let gauge_basis = site_lines.filter(|_| gauge_steps).map(|l| chain.gauge_basis(l));
             let global_basis = match (&beam, s.fit_signal) {
@@ -152,13 +218,56 @@ impl Identifier {
                 }
                 _ => None,
             };
-            chains.push(ChainCtx { chain, iso_basis, global_basis, gauge_basis });
+            let lateral_lines =
+                has_lateral.then(|| chain.lines_for(site, &lateral_channels, None)).flatten();
+            let centre_y = site.lanes[li].centre_y_m;
+            let stations: Vec<f64> = if has_lateral {
+                chain.lateral_stations(site).into_iter().filter(|y| *y != centre_y).collect()
+            } else {
+                Vec::new()
+            };
+            let lateral = match &lateral_lines {
+                Some(centre_lines) if !stations.is_empty() => {
+                    let mut ys = stations;
+                    ys.push(centre_y);
+                    ys.sort_by(f64::total_cmp);
+                    let centre = ys.iter().position(|y| *y == centre_y).unwrap_or(0);
+                    let mut st_lines = Vec::with_capacity(ys.len());
+                    let mut own = Vec::with_capacity(ys.len());
+                    for (k, &y) in ys.iter().enumerate() {
+                        let at = (k != centre).then_some(y);
+                        let missing = || {
+                            IdentifyError::Site(format!(
+                                "lane {}: station {y} m lost a line it was chosen for",
+                                chain.lane
+                            ))
+                        };
+                        let lat = chain.lines_for(site, &lateral_channels, at);
+                        st_lines.push(lat.ok_or_else(missing)?);
+                        own.push(chain.lines_for(site, &chain.channels, at).ok_or_else(missing)?);
+                    }
+                    Some(Lateral { ys, centre, lines: st_lines, own })
+                }
+                _ => None,
+            };
+            chains.push(ChainCtx {
+                chain,
+                iso_basis,
+                global_basis,
+                gauge_basis,
+                lateral_lines,
+                lateral,
+                modes,
+                transfer,
+                gauge_steps,
+            });
         }
         Ok(Identifier {
             settings: s,
             fs: site.sample_rate_hz,
             n_channels: site.channels.len(),
             chains,
+            lateral_channels,
         })
     }
 
@@ -203,7 +312,8 @@ impl Identifier {
                 run.det.seeds.iter().map(|sd| sd.prominence_sigma.clone()).collect();
             if s.speed_method == SpeedMethod::ModelFit
                 && !vehicles.is_empty()
-                && let Some(f) = self.fit_iso(ci, run, &vehicles, vehicles[0].v)
+                && let Some(f) =
+                    self.fit_iso(ci, &self.view(&runs, ci, None), &vehicles, vehicles[0].v)
             {
                 vehicles = f.vehicles.clone();
                 proms = f
@@ -248,7 +358,6 @@ impl Identifier {
                     (v, lv.axles.iter().map(|&a| uaxles[a].t_entry + s_ref / uaxles[a].v).collect())
                 })
                 .collect();
-            type Kept = (FitResult, Vec<Vec<usize>>, Vec<VehicleModel>);
             let mut results: Vec<Option<Kept>>;
             // A vehicle cut in two by the clustering (its front read at a wrong speed before
             // the final fit) is joined when the two parts' fits overlap, and fitted again.
@@ -264,7 +373,7 @@ impl Identifier {
                     for (k, lv) in lane_vehicles.iter().enumerate() {
                         let interferers = self.interferers(lv.chain, k, &lane_vehicles, &params);
                         let own = VehicleModel::free(params[k].0, params[k].1.clone());
-                        let run = &runs[lv.chain];
+                        let run = &self.view(&runs, lv.chain, None);
                         if let Some((f, groups)) =
                             self.refine_vehicle(lv.chain, run, own, interferers.clone(), outer)
                         {
@@ -290,43 +399,74 @@ impl Identifier {
                 }
                 joins += 1;
             }
+            // Lateral positions: a vehicle off its lane's centre is fitted again (same axles)
+            // with its chain's lines interpolated to where it drives.
+            let mut lateral_y = vec![None; lane_vehicles.len()];
+            let mut bases: Vec<Option<Bases>> = vec![None; lane_vehicles.len()];
+            for k in 0..lane_vehicles.len() {
+                let Some(y) = self.lateral_position(window, k, &lane_vehicles, &results) else {
+                    continue;
+                };
+                lateral_y[k] = Some(y);
+                bases[k] = self.lateral_bases(lane_vehicles[k].chain, y);
+            }
+            for (k, lv) in lane_vehicles.iter().enumerate() {
+                let (Some(b), Some((f, groups, interferers))) = (&bases[k], &results[k]) else {
+                    continue;
+                };
+                let view = self.view(&runs, lv.chain, Some(b));
+                let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
+                let all = with_interferers(own, interferers);
+                match self.fit_iso(lv.chain, &view, &all, f.vehicles[0].v) {
+                    Some(g)
+                        if g.vehicles[0].taus.windows(2).all(|w| w[1] > w[0])
+                            && !s.at_speed_bound(g.vehicles[0].v)
+                            && (g.vehicles[0].v / f.vehicles[0].v - 1.0).abs()
+                                <= s.lateral_refit_max_change =>
+                    {
+                        results[k] = Some((g, groups.clone(), interferers.clone()));
+                    }
+                    _ => bases[k] = None,
+                }
+            }
             for (k, lv) in lane_vehicles.iter().enumerate() {
                 if let Some((f, groups, interferers)) = &results[k] {
+                    let run = &self.view(&runs, lv.chain, bases[k].as_ref());
                     let mut f = f.clone();
-                    if let Some(g) = self.refine_global(lv.chain, &runs[lv.chain], &f, interferers)
+                    if let Some(g) = self.refine_global(lv.chain, run, &f, interferers) {
+                        f = g;
+                    }
+                    if let Some(g) = self.refine_gauge_speed(lv, run, &f, interferers) {
+                        f = g;
+                    }
+                    if let Some(g) = self.refine_load_slope(lv.chain, run, &f, groups, interferers)
                     {
                         f = g;
                     }
-                    if let Some(g) = self.refine_gauge_speed(lv, &runs[lv.chain], &f, interferers) {
+                    if let Some(g) = self.refine_accel(lv.chain, run, &f, interferers) {
                         f = g;
                     }
-                    if let Some(g) =
-                        self.refine_load_slope(lv.chain, &runs[lv.chain], &f, groups, interferers)
-                    {
-                        f = g;
-                    }
-                    if let Some(g) = self.refine_accel(lv.chain, &runs[lv.chain], &f, interferers) {
-                        f = g;
-                    }
-                    if let Some(v) = self.record_from_fit(lv, &runs[lv.chain], &f, groups) {
+                    if let Some(v) = self.record_from_fit(lv, run, &f, groups) {
                         // A fit that ends at a speed bound has not found the vehicle's speed:
                         // the detection's (cross-correlation or seed) figures replace it when
                         // they are inside the bounds.
                         if self.settings.at_speed_bound(v.speed_mps)
-                            && let Some(d) =
-                                self.record_from_detection(lv, &runs[lv.chain], &uaxles)
+                            && let Some(d) = self.record_from_detection(lv, run, &uaxles)
                             && !self.settings.at_speed_bound(d.speed_mps)
                         {
                             out.push(d);
                             continue;
                         }
+                        let mut v = v;
+                        v.quality.lateral_y_m = lateral_y[k];
                         out.push(v);
                     }
                 }
             }
         } else {
             for lv in &lane_vehicles {
-                if let Some(v) = self.record_from_detection(lv, &runs[lv.chain], &uaxles) {
+                let run = &self.view(&runs, lv.chain, None);
+                if let Some(v) = self.record_from_detection(lv, run, &uaxles) {
                     out.push(v);
                 }
             }
@@ -334,6 +474,108 @@ impl Identifier {
         let mut out = self.sort_out_echoes(out);
         out.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.t0_s.total_cmp(&b.t0_s)));
         Ok(out)
+    }
+
+    /// Chain `ci`'s data of this call with `bases` (`None`: the lane's centre ones).
+    fn view<'a>(
+        &'a self,
+        runs: &'a [ChainRun],
+        ci: usize,
+        bases: Option<&'a Bases>,
+    ) -> RunView<'a> {
+        let ctx = &self.chains[ci];
+        match bases {
+            Some((iso, gauge)) => RunView { data: &runs[ci], iso, gauge: gauge.as_ref() },
+            None => {
+                RunView { data: &runs[ci], iso: &ctx.iso_basis, gauge: ctx.gauge_basis.as_ref() }
+            }
+        }
+    }
+
+    /// Chain `ci`'s bases for a vehicle at lateral position `y` (m): its gauges' lines
+    /// interpolated linearly between the two stations around `y` (kept within the stations).
+    /// Linear, not a higher order: the lines change shape with kinks in y (where a wheel
+    /// crosses a girder), and a cubic through stations 0.5 m apart read a vehicle on the
+    /// roadway's centre worse than the linear (−0.5 against −0.4 % in speed). `None` without
+    /// stations, within 1 mm of the lane's centre (its own bases), or when a basis cannot be
+    /// built.
+    fn lateral_bases(&self, ci: usize, y: f64) -> Option<Bases> {
+        let ctx = &self.chains[ci];
+        let lat = ctx.lateral.as_ref()?;
+        if (y - lat.ys[lat.centre]).abs() < 1e-3 {
+            return None;
+        }
+        let last = lat.ys.len() - 1;
+        let y = y.clamp(lat.ys[0], lat.ys[last]);
+        let k = lat.ys.partition_point(|s| *s <= y).clamp(1, last) - 1;
+        let w = ((y - lat.ys[k]) / (lat.ys[k + 1] - lat.ys[k])).clamp(0.0, 1.0);
+        let lines: Vec<Pwl> = lat.own[k]
+            .iter()
+            .zip(&lat.own[k + 1])
+            .map(|(a, b)| Pwl::combine(&[(1.0 - w, a), (w, b)]))
+            .collect::<Option<_>>()?;
+        let iso = ctx.chain.isolated_basis_with(&ctx.modes, Some(&lines), ctx.transfer).ok()?;
+        let gauge = ctx.gauge_steps.then(|| ctx.chain.gauge_basis(lines));
+        Some((iso, gauge))
+    }
+
+    /// Lateral position (m from the left kerb) of lane vehicle `k` ([`crate::lateral`]): its
+    /// fitted axles on each station's lines of the lateral channels, every other fitted
+    /// vehicle of the window on its lane's centre lines. `None` without stations, without a
+    /// fit, or when the estimate fails.
+    fn lateral_position(
+        &self,
+        window: &Window,
+        k: usize,
+        lvs: &[LaneVehicle],
+        results: &[Option<Kept>],
+    ) -> Option<f64> {
+        let ctx = &self.chains[lvs[k].chain];
+        let lat = ctx.lateral.as_ref()?;
+        let own = &results[k].as_ref()?.0.vehicles[0];
+        let mut others = Vec::new();
+        for (o, lv) in lvs.iter().enumerate() {
+            if o == k {
+                continue;
+            }
+            let Some((f, _, _)) = &results[o] else { continue };
+            let octx = &self.chains[lv.chain];
+            others.push(LateralVehicle {
+                model: &f.vehicles[0],
+                s_ref: octx.chain.s_ref(),
+                lines: octx.lateral_lines.as_deref()?,
+            });
+        }
+        // The vehicle's crossing: its first axle at the lines' first non-zero travel position
+        // to its last axle past their last.
+        let (mut a, mut b) = (f64::MAX, f64::MIN);
+        for l in &lat.lines[lat.centre] {
+            let (x, y) = l.support();
+            a = a.min(x);
+            b = b.max(y);
+        }
+        let s_ref = ctx.chain.s_ref();
+        let traj = own.trajectory();
+        let first = traj.axle(*own.taus.first()?);
+        let last = traj.axle(*own.taus.last()?);
+        let t_from = own.taus.first()? + first.time_to(a - s_ref);
+        let t_to = own.taus.last()? + last.time_to(b - s_ref);
+        let n = window.len();
+        let from = ((t_from * self.fs).floor().max(0.0) as usize).min(n);
+        let to = ((t_to * self.fs).ceil().max(0.0) as usize).min(n);
+        let step = (self.fs / self.settings.lateral_row_rate_hz).ceil().max(1.0) as usize;
+        let data: Vec<&[f64]> =
+            self.lateral_channels.iter().map(|&c| window.raw[c].as_slice()).collect();
+        let stations: Vec<&[Pwl]> = lat.lines.iter().map(Vec::as_slice).collect();
+        let rss = lateral::station_rss(
+            &data,
+            self.fs,
+            (from, to, step),
+            (own, s_ref),
+            &stations,
+            &others,
+        )?;
+        lateral::minimum(&lat.ys, &rss)
     }
 
     /// Joins two vehicles of one chain that the final fits left overlapping (the first axle
@@ -401,7 +643,8 @@ impl Identifier {
     /// Amplitude of every merged axle on every chain (all axles present, times fixed).
     fn chain_amplitudes(&self, runs: &[ChainRun], ua: &[UAxle]) -> Vec<Vec<f64>> {
         let mut out = Vec::new();
-        for (ci, (ctx, run)) in self.chains.iter().zip(runs).enumerate() {
+        for (ci, ctx) in self.chains.iter().enumerate() {
+            let run = &self.view(runs, ci, None);
             let s_ref = ctx.chain.s_ref();
             let idx: Vec<usize> =
                 (0..ua.len()).filter(|&a| ua[a].direction == ctx.chain.direction).collect();
@@ -631,12 +874,12 @@ impl Identifier {
     fn fit_iso(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         vehicles: &[VehicleModel],
         v_filter: f64,
     ) -> Option<FitResult> {
         let ctx = &self.chains[ci];
-        self.fit_signals(ctx, &ctx.iso_basis, &run.iso_proj, vehicles, v_filter, self.model(None))
+        self.fit_signals(ctx, run.iso, &run.iso_proj, vehicles, v_filter, self.model(None))
     }
 
     /// Like [`Self::fit_iso`] on fixed rows (crop and block size: fits compared by their
@@ -644,20 +887,13 @@ impl Identifier {
     fn fit_iso_crop(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         vehicles: &[VehicleModel],
         v_filter: f64,
         crop: Rows,
     ) -> Option<FitResult> {
         let ctx = &self.chains[ci];
-        self.fit_signals(
-            ctx,
-            &ctx.iso_basis,
-            &run.iso_proj,
-            vehicles,
-            v_filter,
-            self.model(Some(crop)),
-        )
+        self.fit_signals(ctx, run.iso, &run.iso_proj, vehicles, v_filter, self.model(Some(crop)))
     }
 
     /// Samples per fit row (block mean) for a vehicle at `v` on chain `ctx`: see
@@ -805,7 +1041,7 @@ impl Identifier {
     fn refine_vehicle(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         own: VehicleModel,
         interferers: Vec<VehicleModel>,
         outer: bool,
@@ -816,7 +1052,7 @@ impl Identifier {
         let ctx = &self.chains[ci];
         let (from, to) = self.crop_for(
             ctx,
-            &ctx.iso_basis,
+            run.iso,
             std::slice::from_ref(&own),
             own.v,
             0.5 * s.max_axle_spacing_m,
@@ -900,7 +1136,7 @@ impl Identifier {
         };
         while best.vehicles[0].taus.len() < s.max_axles {
             let veh = best.vehicles[0].clone();
-            let Some(t_new) = self.matched_filter_peak(ci, &best, &veh) else { break };
+            let Some(t_new) = self.matched_filter_peak(ci, run, &best, &veh) else { break };
             let mut cand = veh.clone();
             cand.taus.push(t_new);
             cand.taus.sort_by(f64::total_cmp);
@@ -1010,7 +1246,7 @@ impl Identifier {
     fn outer_axle(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         f: &FitResult,
         interferers: &[VehicleModel],
     ) -> Option<f64> {
@@ -1082,7 +1318,7 @@ impl Identifier {
     fn gauge_wins(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         base: &VehicleModel,
         cand: &VehicleModel,
         interferers: &[VehicleModel],
@@ -1102,9 +1338,9 @@ impl Identifier {
     /// The rows of a gauge fit of `veh` on chain `ci` (its axles' reach widened by
     /// `max_axle_spacing_m`, block means as the isolated fit's at its speed); `None` without
     /// the gauge basis (the site's per-channel lines of the lane).
-    fn gauge_crop(&self, ci: usize, run: &ChainRun, veh: &VehicleModel) -> Option<Rows> {
+    fn gauge_crop(&self, ci: usize, run: &RunView<'_>, veh: &VehicleModel) -> Option<Rows> {
         let ctx = &self.chains[ci];
-        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let (basis, proj) = (run.gauge?, run.gauge_proj.as_ref()?);
         let n = proj.first()?.len();
         let own = VehicleModel::fixed(veh.v, veh.taus.clone());
         let margin = self.settings.max_axle_spacing_m;
@@ -1117,14 +1353,14 @@ impl Identifier {
     fn gauge_fit_held(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         v: f64,
         taus: Vec<f64>,
         interferers: &[VehicleModel],
         crop: Rows,
     ) -> Option<FitResult> {
         let ctx = &self.chains[ci];
-        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let (basis, proj) = (run.gauge?, run.gauge_proj.as_ref()?);
         let all = with_interferers(VehicleModel::fixed(v, taus), interferers);
         self.fit_signals(ctx, basis, proj, &all, v, self.model(Some(crop)))
     }
@@ -1157,7 +1393,13 @@ impl Identifier {
 
     /// Time of the largest matched-filter response of the fit residual to one more axle of
     /// `veh`'s speed, within max_axle_spacing of its axles; `None` if none.
-    fn matched_filter_peak(&self, ci: usize, f: &FitResult, veh: &VehicleModel) -> Option<f64> {
+    fn matched_filter_peak(
+        &self,
+        ci: usize,
+        run: &RunView<'_>,
+        f: &FitResult,
+        veh: &VehicleModel,
+    ) -> Option<f64> {
         let ctx = &self.chains[ci];
         let s_ref = ctx.chain.s_ref();
         let first = *veh.taus.first()?;
@@ -1171,7 +1413,7 @@ impl Identifier {
         let mut t = first - span;
         while t <= last + span {
             let (mut num, mut den) = (0.0, 0.0);
-            for (j, r) in ctx.iso_basis.responses.iter().enumerate() {
+            for (j, r) in run.iso.responses.iter().enumerate() {
                 let (a, b) = r.support();
                 let ia = (((t + (a - s_ref) / veh.v - t00) * rate).floor().max(0.0)) as usize;
                 let ib = ((((t + (b - s_ref) / veh.v - t00) * rate).ceil()).max(0.0) as usize)
@@ -1201,7 +1443,7 @@ impl Identifier {
     fn refine_global(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         f: &FitResult,
         interferers: &[VehicleModel],
     ) -> Option<FitResult> {
@@ -1242,7 +1484,7 @@ impl Identifier {
     fn refine_gauge_speed(
         &self,
         lv: &LaneVehicle,
-        run: &ChainRun,
+        run: &RunView<'_>,
         f: &FitResult,
         interferers: &[VehicleModel],
     ) -> Option<FitResult> {
@@ -1252,7 +1494,7 @@ impl Identifier {
         }
         let ci = lv.chain;
         let ctx = &self.chains[ci];
-        let (basis, proj) = (ctx.gauge_basis.as_ref()?, run.gauge_proj.as_ref()?);
+        let (basis, proj) = (run.gauge?, run.gauge_proj.as_ref()?);
         let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
         let v_iso = own.v;
         let all = with_interferers(own, interferers);
@@ -1290,7 +1532,7 @@ impl Identifier {
     fn refine_load_slope(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         f: &FitResult,
         groups: &[Vec<usize>],
         interferers: &[VehicleModel],
@@ -1303,11 +1545,11 @@ impl Identifier {
         let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
         let v0 = own.v;
         let n = run.iso_proj.first()?.len();
-        let (from, to) = self.crop_for(ctx, &ctx.iso_basis, std::slice::from_ref(&own), v0, 0.0, n);
+        let (from, to) = self.crop_for(ctx, run.iso, std::slice::from_ref(&own), v0, 0.0, n);
         let crop = Some(Rows { from, to, block: 1 });
         let all = with_interferers(own, interferers);
         let fit = |order: usize| {
-            let (b, p) = (&ctx.iso_basis, &run.iso_proj);
+            let (b, p) = (run.iso, &run.iso_proj);
             self.fit_signals(ctx, b, p, &all, v0, Model { load_order: order, ..self.model(crop) })
         };
         let (constant, sloped) = (fit(0)?, fit(1)?);
@@ -1334,7 +1576,7 @@ impl Identifier {
     fn refine_accel(
         &self,
         ci: usize,
-        run: &ChainRun,
+        run: &RunView<'_>,
         f: &FitResult,
         interferers: &[VehicleModel],
     ) -> Option<FitResult> {
@@ -1378,7 +1620,7 @@ impl Identifier {
     fn record_from_fit(
         &self,
         lv: &LaneVehicle,
-        run: &ChainRun,
+        run: &RunView<'_>,
         f: &FitResult,
         members: &[Vec<usize>],
     ) -> Option<VehicleAxles> {
@@ -1471,7 +1713,7 @@ impl Identifier {
     fn record(
         &self,
         lv: &LaneVehicle,
-        run: &ChainRun,
+        run: &RunView<'_>,
         traj: Trajectory,
         taus: &[f64],
         (in_group, groups): (&[bool], Vec<Vec<usize>>),
@@ -1535,6 +1777,7 @@ impl Identifier {
             speed_se_mps: v_se,
             cross_lane_ratio: lv.cross_ratio,
             echo_of_lane: None,
+            lateral_y_m: None,
         };
         VehicleAxles {
             lane: ctx.chain.lane,
@@ -1556,7 +1799,7 @@ impl Identifier {
     fn record_from_detection(
         &self,
         lv: &LaneVehicle,
-        run: &ChainRun,
+        run: &RunView<'_>,
         ua: &[UAxle],
     ) -> Option<VehicleAxles> {
         let ctx = &self.chains[lv.chain];

@@ -39,6 +39,7 @@ pub mod echo;
 mod error;
 pub mod fit;
 pub mod identifier;
+pub mod lateral;
 pub mod lowpass;
 pub mod motion;
 pub mod pwl;

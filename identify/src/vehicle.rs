@@ -29,6 +29,10 @@ pub struct Quality {
     /// the record may be that vehicle's strain on this lane's girder (an echo), or a light
     /// vehicle beside it axle by axle.
     pub echo_of_lane: Option<u32>,
+    /// Lateral position of the vehicle (m from the left kerb) from every channel with lines
+    /// at the lane's lateral stations (`identify.lateral_stations`); `None` where not
+    /// estimated.
+    pub lateral_y_m: Option<f64>,
 }
 
 /// One identified vehicle.

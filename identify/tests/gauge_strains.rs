@@ -41,6 +41,7 @@ fn site_with(outer: bool, gauge_speed: bool) -> Site {
                     .map(|k| share * beam.il(ch.x_m, k as f64 * dx))
                     .collect(),
                 source: "closed form".into(),
+                lateral_y_m: None,
             });
         }
     }

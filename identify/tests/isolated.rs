@@ -84,6 +84,7 @@ fn responses_from_channel_lines_equal_the_triangles_on_a_beam() {
             dx_m: dx,
             microstrain_per_kn: (0..n).map(|k| ss_moment(l, ch.x_m, k as f64 * dx)).collect(),
             source: "closed form".into(),
+            lateral_y_m: None,
         });
     }
     let lines = chain.gauge_lines(&site).expect("every gauge has a line");

@@ -128,7 +128,7 @@ impl BridgeModel {
     }
 }
 
-/// Settings of [`theoretical_influence_line`].
+/// Settings of [`theoretical_influence_line`] and [`theoretical_lines`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InfluenceLineSettings {
@@ -136,11 +136,40 @@ pub struct InfluenceLineSettings {
     pub dx_m: f64,
     /// Distance between the two wheels of the axle (m).
     pub track_m: f64,
+    /// Spacing of the lateral stations of [`theoretical_lines`] (m; default 0.5): lines of a
+    /// load off each lane's centre by ±k·step, for identification to model a vehicle where it
+    /// drives (`bwim_site::InfluenceLine::lateral_y_m`). 0 = none.
+    pub lateral_step_m: f64,
+    /// Largest offset of a lateral station from its lane's centre (m; default 2.5, half a
+    /// wide lane); stations whose wheels would leave the deck are left out.
+    pub lateral_reach_m: f64,
 }
 
 impl Default for InfluenceLineSettings {
     fn default() -> Self {
-        InfluenceLineSettings { dx_m: 0.1, track_m: LIBRARY_TRACK_M }
+        InfluenceLineSettings {
+            dx_m: 0.1,
+            track_m: LIBRARY_TRACK_M,
+            lateral_step_m: 0.125,
+            lateral_reach_m: 2.5,
+        }
+    }
+}
+
+impl InfluenceLineSettings {
+    /// The lateral positions (m from the left kerb) of `lane_centre_m`'s stations on a deck
+    /// `width_m` wide, in increasing order, the centre itself left out.
+    pub fn lateral_stations(&self, lane_centre_m: f64, width_m: f64) -> Vec<f64> {
+        if !(self.lateral_step_m.is_finite() && self.lateral_step_m > 0.0) {
+            return Vec::new();
+        }
+        let k_max = (self.lateral_reach_m / self.lateral_step_m + 1e-9).floor() as i64;
+        let half = 0.5 * self.track_m;
+        (-k_max..=k_max)
+            .filter(|&k| k != 0)
+            .map(|k| lane_centre_m + k as f64 * self.lateral_step_m)
+            .filter(|y| *y - half >= 0.0 && *y + half <= width_m)
+            .collect()
     }
 }
 
@@ -155,7 +184,7 @@ pub fn theoretical_influence_line(
     let lane = site.lane(lane_id).ok_or_else(|| SimError::Site(format!("no lane {lane_id}")))?;
     let terms: Vec<(String, f64)> =
         lane.weigh_channels.iter().cloned().zip(lane.weigh_weights()).collect();
-    influence_line(bridge, site, lane, &terms, None, settings)
+    influence_line(bridge, site, lane, &terms, None, None, settings)
 }
 
 /// The static influence line of one channel for an axle travelling in lane `lane_id`
@@ -174,29 +203,42 @@ pub fn theoretical_channel_influence_line(
         lane,
         &[(channel.to_string(), 1.0)],
         Some(channel.to_string()),
+        None,
         settings,
     )
 }
 
-/// Every lane's weighing-signal influence line and, for a load in that lane, the line of each of
-/// its weighing and identification (VSSB chain) channels, from the FE model of `bridge` (what
-/// a site needs in `weigh.influence_lines` to be weighed with theory).
+/// Every lane's weighing-signal influence line and, for a load in that lane, the line of every
+/// channel any lane weighs with or identifies from (its VSSB chain), from the FE model of
+/// `bridge` (what a site needs in `weigh.influence_lines` to be weighed with theory); and the
+/// same channels' lines for a load at each of the lane's lateral stations
+/// ([`InfluenceLineSettings::lateral_stations`]), which identification uses for a vehicle
+/// off the lane's centre.
 pub fn theoretical_lines(
     bridge: &BridgeModel,
     site: &Site,
 ) -> Result<Vec<InfluenceLine>, SimError> {
     let settings = InfluenceLineSettings::default();
-    let mut lines = Vec::new();
+    let mut channels: Vec<&String> = Vec::new();
     for lane in &site.lanes {
-        lines.push(theoretical_influence_line(bridge, site, lane.id, &settings)?);
-        let mut channels: Vec<&String> = lane.weigh_channels.iter().collect();
-        for ch in &lane.vssb_channels {
+        for ch in lane.weigh_channels.iter().chain(&lane.vssb_channels) {
             if !channels.contains(&ch) {
                 channels.push(ch);
             }
         }
-        for ch in channels {
-            lines.push(theoretical_channel_influence_line(bridge, site, lane.id, ch, &settings)?);
+    }
+    let mut lines = Vec::new();
+    for lane in &site.lanes {
+        lines.push(theoretical_influence_line(bridge, site, lane.id, &settings)?);
+        let stations = settings.lateral_stations(lane.centre_y_m, site.bridge.width_m);
+        for y in std::iter::once(None).chain(stations.into_iter().map(Some)) {
+            for ch in &channels {
+                let terms = [(ch.to_string(), 1.0)];
+                let mut il =
+                    influence_line(bridge, site, lane, &terms, Some(ch.to_string()), y, &settings)?;
+                il.lateral_y_m = y;
+                lines.push(il);
+            }
         }
     }
     Ok(lines)
@@ -217,8 +259,10 @@ fn influence_line(
     lane: &Lane,
     terms: &[(String, f64)],
     channel: Option<String>,
+    lateral_y_m: Option<f64>,
     settings: &InfluenceLineSettings,
 ) -> Result<InfluenceLine, SimError> {
+    let y = lateral_y_m.unwrap_or(lane.centre_y_m);
     if !(settings.dx_m.is_finite() && settings.dx_m > 0.0) {
         return Err(SimError::settings("dx_m", format!("must be > 0, got {}", settings.dx_m)));
     }
@@ -246,8 +290,8 @@ fn influence_line(
         let x = (k as f64 * settings.dx_m).min(length);
         shape.clear();
         // 1 kN = 1000 N on two wheels.
-        sm.fe.wheel_shape(x, lane.centre_y_m - 0.5 * settings.track_m, 500.0, &mut shape);
-        sm.fe.wheel_shape(x, lane.centre_y_m + 0.5 * settings.track_m, 500.0, &mut shape);
+        sm.fe.wheel_shape(x, y - 0.5 * settings.track_m, 500.0, &mut shape);
+        sm.fe.wheel_shape(x, y + 0.5 * settings.track_m, 500.0, &mut shape);
         let v: f64 = idx
             .iter()
             .map(|&(c, w)| w * sm.gauges.strain_per_unit_down(c, &shape, &sm.fe.stations))
@@ -261,6 +305,7 @@ fn influence_line(
         dx_m: settings.dx_m,
         microstrain_per_kn: ordinates,
         source: "theoretical".into(),
+        lateral_y_m: None,
     })
 }
 
@@ -271,6 +316,27 @@ mod tests {
 
     fn stations(b: &BridgeModel) -> Vec<f64> {
         b.diaphragms.iter().map(|d| d.x_m).collect()
+    }
+
+    #[test]
+    fn lateral_stations_keep_the_wheels_on_the_deck_and_leave_out_the_centre() {
+        let s = InfluenceLineSettings {
+            track_m: 2.0,
+            lateral_step_m: 0.5,
+            lateral_reach_m: 1.6,
+            ..Default::default()
+        };
+        // Centre 1.5 on a 4 m deck: 0.0 and 0.5 would put a wheel off the kerb.
+        assert_eq!(s.lateral_stations(1.5, 4.0), [1.0, 2.0, 2.5, 3.0]);
+        let none = InfluenceLineSettings { lateral_step_m: 0.0, ..s };
+        assert!(none.lateral_stations(1.5, 4.0).is_empty());
+        // The built-in site: every 0.125 m to +2.5 m of lane 1's centre (2.125 m) and down to
+        // 1.0 m (a wheel 0.9 m off the centre of an axle 1.8 m wide), the centre left out.
+        let site = default_site();
+        let d = InfluenceLineSettings::default();
+        let ys = d.lateral_stations(site.lanes[0].centre_y_m, site.bridge.width_m);
+        assert_eq!((ys.len(), ys[0], ys[ys.len() - 1]), (9 + 20, 1.0, 4.625));
+        assert!(!ys.contains(&2.125));
     }
 
     #[test]

@@ -195,6 +195,25 @@ pub struct IdentifySettings {
     /// Multiplier of the BIC penalty ln N per parameter in `load_slope_refit`'s test (the
     /// likelihood over the fit's N rows). 0 or positive; default 1.
     pub load_slope_penalty: f64,
+    /// Model each vehicle where it drives across the deck: its lateral position is the
+    /// station of the site's per-channel influence lines (`weigh.influence_line` entries with
+    /// `lateral_y_m`, which `bwim simulate` writes every 0.5 m to ±2.5 m of each lane's centre)
+    /// whose lines best reproduce every channel with lines there (Moses' model over all of
+    /// them, `bwim_identify::lateral`), and a vehicle off its lane's centre station is fitted
+    /// again with its chain's lines of that station. Without station lines (e.g. calibrated
+    /// ones) nothing changes. Default on: a vehicle on the roadway's centre read −1.1 % in
+    /// speed with the lane centre's lines on a smooth road, −0.04 % with its own.
+    pub lateral_stations: bool,
+    /// Largest relative speed change the refit at a vehicle's lateral position may make
+    /// (default 0.05); a larger one keeps the lane centre's fit. The lines' shape moves a
+    /// well-read vehicle by about 1 % between a lane's centre and the roadway's centre; a
+    /// refit that moves it further has slid to another minimum of a poorly determined
+    /// vehicle (a 2-axle truck read as one position at 5 % noise went +8 → −49 %).
+    pub lateral_refit_max_change: f64,
+    /// Rows per second of the lateral estimate (the window's samples taken every
+    /// ⌈fs / rate⌉; the strains' lateral shares change no faster than the vehicle crosses).
+    /// Default 128.
+    pub lateral_row_rate_hz: f64,
     /// Consecutive axles closer than this are one reported position (an axle group the VSSB
     /// cannot separate); `None` = the chain's smallest gauge spacing (the VSSB's resolution).
     pub group_max_spacing_m: Option<f64>,
@@ -313,6 +332,9 @@ impl Default for IdentifySettings {
             gauge_speed_max_z: 6.0,
             load_slope_refit: false,
             load_slope_penalty: 1.0,
+            lateral_stations: true,
+            lateral_refit_max_change: 0.05,
+            lateral_row_rate_hz: 128.0,
             outer_axle_penalty: 0.5,
             outer_axle_step_m: 1.0,
             group_max_spacing_m: None,
@@ -388,6 +410,8 @@ impl IdentifySettings {
             ("outer_axle_penalty", self.outer_axle_penalty),
             ("outer_axle_step_m", self.outer_axle_step_m),
             ("gauge_speed_max_z", self.gauge_speed_max_z),
+            ("lateral_row_rate_hz", self.lateral_row_rate_hz),
+            ("lateral_refit_max_change", self.lateral_refit_max_change),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {

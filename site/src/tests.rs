@@ -243,3 +243,24 @@ fn a_speed_at_either_bound_is_at_the_bound() {
     assert!(!s.at_speed_bound(44.0));
     assert!(!s.at_speed_bound(20.0));
 }
+
+#[test]
+fn lateral_station_lines_are_checked_and_may_share_a_channel() {
+    let line = |y: Option<f64>| {
+        let y = y.map_or(String::new(), |y| format!("lateral_y_m = {y}\n"));
+        format!(
+            "[[weigh.influence_line]]\nlane = 1\nchannel = \"G2_x10\"\nx0_m = 0.0\ndx_m = 10.0\n\
+             microstrain_per_kn = [0.0, 1.0, 0.0]\n{y}"
+        )
+    };
+    // The centre line and two stations of one lane and channel: three lines.
+    let ok = paper_site_toml() + &line(None) + &line(Some(3.0)) + &line(Some(3.5));
+    let site = Site::from_toml_str(&ok).expect("stations beside the centre line");
+    let ys: Vec<_> = site.weigh.influence_lines.iter().map(|l| l.lateral_y_m).collect();
+    assert_eq!(ys, [None, Some(3.0), Some(3.5)]);
+    // The same station twice, and a station off the deck (8.5 m wide), are named.
+    let e = err_of(&(paper_site_toml() + &line(Some(3.0)) + &line(Some(3.0))));
+    assert!(e.contains("influence_line[1]") && e.contains("lateral position"), "{e}");
+    let e = err_of(&(paper_site_toml() + &line(Some(9.0))));
+    assert!(e.contains("influence_line[0].lateral_y_m") && e.contains("deck"), "{e}");
+}

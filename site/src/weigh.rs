@@ -14,6 +14,11 @@ use crate::{Site, SiteError};
 /// `channel = None`: the response of the lane's weighing signal (the weighted sum of its
 /// `weigh_channels`). `channel = Some(name)`: the response of that one channel to a load in
 /// this lane (used by the multi-channel Moses solve that separates side-by-side vehicles).
+///
+/// `lateral_y_m = None`: a load on the lane's centre line (the line weighing uses).
+/// `Some(y)`: a load at y m from the left kerb (a lateral station): identification models a
+/// vehicle off its lane's centre with the stations' lines of its chain's gauges
+/// (`identify.lateral_stations`); weighing ignores these lines.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InfluenceLine {
@@ -31,6 +36,9 @@ pub struct InfluenceLine {
     /// Where it came from: `theoretical`, `calibrated`, or a free text.
     #[serde(default)]
     pub source: String,
+    /// Lateral position of the load (m from the left kerb); `None`: the lane's centre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral_y_m: Option<f64>,
 }
 
 /// Which signals the Moses least squares fits.
@@ -199,6 +207,14 @@ impl InfluenceLine {
         if self.microstrain_per_kn.iter().any(|v| !v.is_finite()) || !self.x0_m.is_finite() {
             return Err(SiteError::invalid(field.to_string(), "ordinates must be finite"));
         }
+        if let Some(y) = self.lateral_y_m
+            && !(y.is_finite() && (0.0..=site.bridge.width_m).contains(&y))
+        {
+            return Err(SiteError::invalid(
+                format!("{field}.lateral_y_m"),
+                format!("must lie on the deck (0..={} m), got {y}", site.bridge.width_m),
+            ));
+        }
         Ok(())
     }
 }
@@ -231,15 +247,14 @@ impl WeighSettings {
         }
         for (i, il) in self.influence_lines.iter().enumerate() {
             il.validate(&format!("weigh.influence_line[{i}]"), site)?;
-            if self.influence_lines[..i]
-                .iter()
-                .any(|o| o.lane == il.lane && o.channel == il.channel)
-            {
+            if self.influence_lines[..i].iter().any(|o| {
+                o.lane == il.lane && o.channel == il.channel && o.lateral_y_m == il.lateral_y_m
+            }) {
                 return Err(SiteError::invalid(
                     format!("weigh.influence_line[{i}]"),
                     format!(
-                        "a second influence line for lane {} and channel {:?}",
-                        il.lane, il.channel
+                        "a second influence line for lane {}, channel {:?} and lateral position {:?}",
+                        il.lane, il.channel, il.lateral_y_m
                     ),
                 ));
             }

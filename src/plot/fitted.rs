@@ -180,6 +180,7 @@ mod tests {
             dx_m: dx,
             microstrain_per_kn: ords,
             source: "test".into(),
+            lateral_y_m: None,
         }];
         site.weigh.interpolation = Interpolation::Linear;
         site

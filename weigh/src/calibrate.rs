@@ -169,5 +169,6 @@ pub fn calibrate(
         dx_m: dx,
         microstrain_per_kn: sol.rows(0, nn).iter().copied().collect(),
         source: "calibrated".into(),
+        lateral_y_m: None,
     })
 }

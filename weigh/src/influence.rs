@@ -100,6 +100,7 @@ mod tests {
             dx_m: 1.0,
             microstrain_per_kn: ords,
             source: String::new(),
+            lateral_y_m: None,
         }
     }
 

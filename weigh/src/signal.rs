@@ -145,7 +145,9 @@ impl IlSet {
     ) -> Result<Self, WeighError> {
         let length = site.bridge.length_m();
         let mut out: Vec<(u32, Option<usize>, IlTable)> = Vec::new();
-        for (i, il) in lines.iter().enumerate() {
+        // Lines at lateral stations (`lateral_y_m`) are identification's: weighing uses the
+        // lanes' centre lines.
+        for (i, il) in lines.iter().enumerate().filter(|(_, il)| il.lateral_y_m.is_none()) {
             if site.lane(il.lane).is_none() {
                 return Err(WeighError::input(
                     format!("influence_line[{i}].lane"),

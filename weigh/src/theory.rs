@@ -276,5 +276,6 @@ pub fn theoretical_influence_line(site: &Site, lane: u32) -> Result<InfluenceLin
         dx_m: dx,
         microstrain_per_kn: ords.iter().map(|m| m * scale).collect(),
         source: "theoretical".into(),
+        lateral_y_m: None,
     })
 }
