@@ -91,11 +91,13 @@ class AxleQuality(ctypes.Structure):
         ("peak_correlation", ctypes.c_float),
         ("min_prominence_ue", ctypes.c_float),
         ("confidence", ctypes.c_float),
+        ("lateral_y_m", ctypes.c_float),
+        ("reserved0", ctypes.c_float),
     ]
 
     @staticmethod
     def type_name():
-        return "bwim.axle_quality.v1"
+        return "bwim.axle_quality.v2"
 
 
 _IDENT = [
@@ -123,7 +125,7 @@ class AxlesRecord(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "bwim.axles.v1"
+        return "bwim.axles.v2"
 
 
 class VehicleRecord(ctypes.Structure):
@@ -142,7 +144,7 @@ class VehicleRecord(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "bwim.vehicle.v1"
+        return "bwim.vehicle.v2"
 
 
 assert ctypes.sizeof(EventHeader) == 160 and ctypes.sizeof(AxlesRecord) == 440

@@ -67,7 +67,7 @@ fn measured() -> Vec<Layout> {
             stream_id: "u32", epoch: "u32", first_sample_wall_ns: "u64", trace: "Trace"),
         layout!(AxleQuality,
             speed_spread_m_s: "f32", peak_correlation: "f32", min_prominence_ue: "f32",
-            confidence: "f32"),
+            confidence: "f32", lateral_y_m: "f32", reserved0: "f32"),
         layout!(AxlesRecord,
             event_id: "u64", vehicle_index: "u32", lane: "u32", speed_m_s: "f64",
             accel_m_s2: "f64", t0_s: "f64", axle_count: "u32", flags: "u32",
@@ -151,9 +151,9 @@ fn type_names_are_versioned() {
             "bwim.trace.v1",
             "bwim.raw.v1",
             "bwim.event.v1",
-            "bwim.axle_quality.v1",
-            "bwim.axles.v1",
-            "bwim.vehicle.v1"
+            "bwim.axle_quality.v2",
+            "bwim.axles.v2",
+            "bwim.vehicle.v2"
         ]
     );
 }

@@ -179,6 +179,7 @@ mod tests {
             cutoff_hz: 10.0,
             vssb_speed_rms_rel: 0.0,
             fit_residual_rel: 0.0,
+            lateral_y_m: None,
             flags: Vec::new(),
             gap_end_s: None,
         }

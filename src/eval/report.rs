@@ -188,6 +188,9 @@ fn summary_block(out: &mut String, title: &str, s: &Summary) {
     );
     let _ = writeln!(out, "{}", err_line("speed (%)", &s.speed));
     let _ = writeln!(out, "{}", err_line("axle spacing (%)", &s.spacing));
+    if s.lateral_m.n > 0 {
+        let _ = writeln!(out, "{}", err_line("lateral position (m)", &s.lateral_m));
+    }
     let c = &s.classes;
     for (name, k) in
         [("GVW", &c.gvw), ("group of axles", &c.group), ("single axle", &c.single_axle)]
@@ -288,6 +291,7 @@ pub fn json(r: &EvalReport) -> Value {
         "axle_count_ok_pct": s.axle_count_ok_pct,
         "class_ok_pct": s.class_ok_pct,
         "lane_ok_pct": s.lane_ok_pct,
+        "lateral_abs_err_m_p95": (s.lateral_m.n > 0).then_some(s.lateral_m.p95_abs_pct),
         "lane_straddling": s.lane_straddling,
         "straddle_flagged_pct": s.straddle_flagged_pct,
         "lane_uncertain_other_pct": s.lane_uncertain_other_pct,

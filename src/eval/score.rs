@@ -100,6 +100,10 @@ pub struct VehicleScore {
     /// |identified − true| spacing (m) of each pair of axles inside one true group, when the
     /// record has every axle (groups resolved).
     pub group_spacing_abs_err_m: Vec<f64>,
+    /// True lateral position (m from the left kerb).
+    pub lateral_true_m: f64,
+    /// Identified lateral position (m), when the record has one.
+    pub lateral_y_m: Option<f64>,
 }
 
 impl VehicleScore {
@@ -381,6 +385,8 @@ pub fn score<'a>(
             accel_mps2: None,
             axles_true: t.axle_offsets_m.len(),
             group_spacing_abs_err_m: Vec::new(),
+            lateral_true_m: t.lateral_y_m,
+            lateral_y_m: None,
         };
         if let Some((i, _)) = best {
             used[i] = true;
@@ -398,6 +404,7 @@ pub fn score<'a>(
             s.flags = r.flags.clone();
             s.class_code = Some(r.class_code);
             s.accel_mps2 = Some(r.accel_mps2);
+            s.lateral_y_m = r.lateral_y_m;
             if r.axle_count == t.axle_offsets_m.len() {
                 let in_group =
                     |k: usize| t.axle_groups.iter().any(|g| g.contains(&k) && g.contains(&(k + 1)));
@@ -468,6 +475,7 @@ mod tests {
             cutoff_hz: 10.0,
             vssb_speed_rms_rel: 0.0,
             fit_residual_rel: 0.0,
+            lateral_y_m: None,
             flags: Vec::new(),
             gap_end_s: None,
         }

@@ -137,6 +137,9 @@ pub struct Summary {
     pub speed: ErrSummary,
     /// Spacing errors (every spacing of every vehicle whose count was right).
     pub spacing: ErrSummary,
+    /// Lateral position errors of the found vehicles with one, in **m** (not %: the fields
+    /// named `_pct` hold metres here).
+    pub lateral_m: ErrSummary,
     /// COST 323 classes.
     pub classes: Classes,
 }
@@ -149,6 +152,7 @@ impl Summary {
         let (mut straddle_flagged, mut other_found, mut other_flagged) = (0, 0, 0);
         let (mut speed, mut spacing, mut gvw, mut group, mut single) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut lateral = Vec::new();
         for c in cases {
             n_cases += 1;
             phantoms += c.phantoms;
@@ -171,6 +175,7 @@ impl Summary {
                 }
                 speed.extend(v.speed_err_pct);
                 spacing.extend(&v.spacing_err_pct);
+                lateral.extend(v.lateral_y_m.map(|y| y - v.lateral_true_m));
                 gvw.extend(v.gvw_err_pct);
                 for &(_, _, e, is_group) in &v.position_weights {
                     if is_group { group.push(e) } else { single.push(e) }
@@ -192,6 +197,7 @@ impl Summary {
             phantoms_unflagged,
             speed: ErrSummary::of(&speed),
             spacing: ErrSummary::of(&spacing),
+            lateral_m: ErrSummary::of(&lateral),
             classes: Classes {
                 gvw: class_of(&gvw, Criterion::GrossWeight),
                 group: class_of(&group, Criterion::GroupOfAxles),

@@ -8,7 +8,8 @@
 //!   weigher's window time is recovered as `t0_s − first_sample / fs`.
 //! - Quality: `speed_spread_m_s = vssb_speed_rms_rel · |v|`, `confidence = 1 −
 //!   fit_residual_rel` (clamped to 0…1), `min_prominence_ue = min prominence (σ) · noise σ
-//!   (µε)`, `peak_correlation = 0` (the model fit uses none); all f32.
+//!   (µε)`, `peak_correlation = 0` (the model fit uses none), `lateral_y_m` the identified
+//!   lateral position (0 = none); all f32.
 //! - Axle groups: `axle_groups[i]` is the identification's group of position `i` (0, 1, … in
 //!   order; a tandem's or tridem's axles share one), `group_count` their number; bit `i` of
 //!   `unresolved_mask` marks a position of a group closer than the VSSB resolution (an axle
@@ -83,6 +84,8 @@ pub fn axles_record(header: &EventHeader, v: &VehicleAxles, index: usize, n: usi
             0.0
         },
         confidence: (1.0 - q.fit_residual_rel).clamp(0.0, 1.0) as f32,
+        lateral_y_m: q.lateral_y_m.filter(|y| *y > 0.0).map_or(0.0, |y| y as f32),
+        reserved0: 0.0,
     };
     r
 }
@@ -158,6 +161,11 @@ pub fn is_group(mask: u32, count: usize) -> Vec<bool> {
 pub fn vssb_speed_rms_rel(r: &AxlesRecord) -> f64 {
     let v = r.speed_m_s.abs();
     if v > 0.0 { f64::from(r.quality.speed_spread_m_s) / v } else { 0.0 }
+}
+
+/// The vehicle's lateral position back from the wire quality (`None`: not estimated, 0).
+pub fn lateral_y_m(r: &AxlesRecord) -> Option<f64> {
+    (r.quality.lateral_y_m > 0.0).then(|| f64::from(r.quality.lateral_y_m))
 }
 
 /// Relative residual of the axle fit back from the wire quality.
@@ -261,6 +269,7 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
             if v > 0.0 { f64::from(w.quality.speed_spread_m_s) / v } else { 0.0 }
         },
         fit_residual_rel: 1.0 - f64::from(w.quality.confidence),
+        lateral_y_m: (w.quality.lateral_y_m > 0.0).then(|| f64::from(w.quality.lateral_y_m)),
         flags: names
             .iter()
             .filter(|(bit, _)| w.flags & bit != 0)
@@ -334,6 +343,7 @@ pub fn gap_records(
         cutoff_hz: f64::NAN,
         vssb_speed_rms_rel: f64::NAN,
         fit_residual_rel: f64::NAN,
+        lateral_y_m: None,
         flags: vec!["gap".into(), gap_flag(reason).into()],
         gap_end_s: Some(t1),
     };
@@ -375,6 +385,7 @@ mod tests {
                 vssb_speed_rms_rel: 0.01,
                 fit_residual_rel: 0.125,
                 noise_sigma_ue: 0.5,
+                lateral_y_m: Some(4.25),
                 ..Quality::default()
             },
         }
@@ -458,6 +469,7 @@ mod tests {
             cutoff_hz: 12.0,
             vssb_speed_rms_rel: vssb_speed_rms_rel(&a),
             fit_residual_rel: fit_residual_rel(&a),
+            lateral_y_m: lateral_y_m(&a),
             flags: vec!["high_residual: rms 0.4".into()],
             class_code: 9,
             gap_end_s: None,
@@ -479,6 +491,9 @@ mod tests {
         assert_eq!(back.entry_time_s, rec.entry_time_s);
         assert_eq!(back.axle_offsets_m, rec.axle_offsets_m);
         assert_eq!(back.vssb_speed_rms_rel, rec.vssb_speed_rms_rel);
+        // The lateral position rides on the wire quality (f32: 4.25 is exact).
+        assert_eq!((rec.lateral_y_m, back.lateral_y_m), (Some(4.25), Some(4.25)));
+        assert_eq!(w.quality.lateral_y_m, 4.25);
         assert_eq!(back.flags, vec!["poor_fit".to_string(), "doubtful".to_string()]);
         assert_eq!(w.class_code, 9);
         assert_eq!(back.class_code, 9);

@@ -446,6 +446,7 @@ impl WeighStep {
                     cutoff_hz: h.cutoff_hz,
                     vssb_speed_rms_rel: convert::vssb_speed_rms_rel(&a),
                     fit_residual_rel: convert::fit_residual_rel(&a),
+                    lateral_y_m: convert::lateral_y_m(&a),
                     flags,
                     gap_end_s: None,
                 }

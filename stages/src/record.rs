@@ -78,6 +78,10 @@ pub struct VehicleRecord {
     /// Identification quality: relative residual of the axle fit.
     #[serde(deserialize_with = "nan_if_null")]
     pub fit_residual_rel: f64,
+    /// Lateral position of the vehicle (m from the left kerb), from the strains of every girder;
+    /// `None` (JSON `null`) where not estimated.
+    #[serde(default)]
+    pub lateral_y_m: Option<f64>,
     /// Everything doubtful about this record, each naming the check that failed.
     pub flags: Vec<String>,
     /// A gap record (flag `gap`; no vehicle: vehicles may be missing between `entry_time_s`

@@ -44,7 +44,7 @@ pub mod axle_flags {
 
 /// Quality figures of an identification.
 #[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("bwim.axle_quality.v1")]
+#[type_name("bwim.axle_quality.v2")]
 #[repr(C)]
 pub struct AxleQuality {
     /// Spread (standard deviation) of the speed estimates of different gauge pairs (m/s).
@@ -55,11 +55,16 @@ pub struct AxleQuality {
     pub min_prominence_ue: f32,
     /// Overall confidence of the identifier (0…1).
     pub confidence: f32,
+    /// Lateral position of the vehicle (m from the left kerb), from the strains of every
+    /// girder; 0 = not estimated (no vehicle's centre drives on the kerb). New in v2.
+    pub lateral_y_m: f32,
+    /// Reserved, 0 (keeps every record free of padding). New in v2.
+    pub reserved0: f32,
 }
 
 /// One vehicle's axles.
 #[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("bwim.axles.v1")]
+#[type_name("bwim.axles.v2")]
 #[repr(C)]
 pub struct AxlesRecord {
     /// The event this vehicle belongs to ([`crate::EventHeader::event_id`]).

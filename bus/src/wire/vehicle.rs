@@ -59,7 +59,7 @@ pub mod gap_reason {
 
 /// One weighed vehicle.
 #[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("bwim.vehicle.v1")]
+#[type_name("bwim.vehicle.v2")]
 #[repr(C)]
 pub struct VehicleRecord {
     /// As [`AxlesRecord::event_id`].

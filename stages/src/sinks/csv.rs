@@ -1,8 +1,9 @@
 //! CSV: a header line of the [`VehicleRecord`] field names, one row per vehicle. Numbers in
 //! Rust's shortest round-trip form (`NaN`, `inf` included); lists (`axle_offsets_m`,
 //! `spacings_m`, `is_group`, `axle_weights_kn`, `axle_groups`) `;`-separated; `flags`
-//! `|`-separated; `reduced_chi2` empty when unknown. Files written before `gap_end_s` or
-//! `axle_groups` existed (the last columns) are read with them empty.
+//! `|`-separated; `reduced_chi2` and `lateral_y_m` empty when unknown. Files written before
+//! `gap_end_s`, `axle_groups` or `lateral_y_m` existed (the last columns) are read with them
+//! empty.
 
 use std::fs::{File, OpenOptions};
 use std::path::{Path, PathBuf};
@@ -12,7 +13,7 @@ use crate::error::StageError;
 use crate::record::VehicleRecord;
 
 /// The columns, in order.
-pub const COLUMNS: [&str; 23] = [
+pub const COLUMNS: [&str; 24] = [
     "event_id",
     "vehicle_index",
     "event_start_sample",
@@ -36,6 +37,7 @@ pub const COLUMNS: [&str; 23] = [
     "class_code",
     "gap_end_s",
     "axle_groups",
+    "lateral_y_m",
 ];
 
 fn list<T: ToString>(v: &[T]) -> String {
@@ -43,7 +45,7 @@ fn list<T: ToString>(v: &[T]) -> String {
 }
 
 /// One record as CSV cells.
-pub fn row(r: &VehicleRecord) -> [String; 23] {
+pub fn row(r: &VehicleRecord) -> [String; 24] {
     [
         r.event_id.to_string(),
         r.vehicle_index.to_string(),
@@ -68,6 +70,7 @@ pub fn row(r: &VehicleRecord) -> [String; 23] {
         r.class_code.to_string(),
         r.gap_end_s.map_or(String::new(), |t| t.to_string()),
         list(&r.axle_groups),
+        r.lateral_y_m.map_or(String::new(), |y| y.to_string()),
     ]
 }
 
@@ -131,8 +134,9 @@ where
 
 /// One CSV row back as a record.
 pub fn parse_row(cells: &::csv::StringRecord, line: u64) -> Result<VehicleRecord, String> {
-    // A file written before `gap_end_s` (or `axle_groups`) existed has two (one) columns less.
-    if !(COLUMNS.len() - 2..=COLUMNS.len()).contains(&cells.len()) {
+    // A file written before `gap_end_s` (`axle_groups`, `lateral_y_m`) existed has three (two,
+    // one) columns less.
+    if !(COLUMNS.len() - 3..=COLUMNS.len()).contains(&cells.len()) {
         return Err(format!("line {line}: {} columns, expected {}", cells.len(), COLUMNS.len()));
     }
     let c = |i: usize| &cells[i];
@@ -169,6 +173,10 @@ pub fn parse_row(cells: &::csv::StringRecord, line: u64) -> Result<VehicleRecord
         axle_groups: match cells.get(22) {
             None => Vec::new(),
             Some(t) => parse_list(t, COLUMNS[22], line)?,
+        },
+        lateral_y_m: match cells.get(23) {
+            None | Some("") => None,
+            Some(t) => Some(parse(t, COLUMNS[23], line)?),
         },
     })
 }

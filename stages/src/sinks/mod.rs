@@ -112,6 +112,7 @@ pub(crate) mod tests {
             cutoff_hz: 8.75,
             vssb_speed_rms_rel: 0.001_234_5,
             fit_residual_rel: 0.031,
+            lateral_y_m: Some(2.137_5),
             flags: vec![
                 "high_residual: rms 0.412 µε, reduced chi2 1.07".into(),
                 "partial_crossing: axle 2, 35 % in the window; \"quoted\"".into(),
@@ -131,6 +132,7 @@ pub(crate) mod tests {
             condition_number: f64::INFINITY,
             flags: vec![],
             gap_end_s: Some(250.062_5),
+            lateral_y_m: None,
             ..a.clone()
         };
         vec![a, b]

@@ -38,7 +38,8 @@ CREATE TABLE IF NOT EXISTS vehicle (
     flags TEXT NOT NULL,
     class_code INTEGER NOT NULL DEFAULT 0,
     gap_end_s REAL,
-    axle_groups TEXT NOT NULL DEFAULT '[]'
+    axle_groups TEXT NOT NULL DEFAULT '[]',
+    lateral_y_m REAL
 );
 ";
 
@@ -76,11 +77,13 @@ impl SqliteSink {
         conn.pragma_update(None, "synchronous", "NORMAL").map_err(err)?;
         conn.execute_batch(SCHEMA).map_err(err)?;
         // A database written before a column existed gains it (class 0 = unclassified; no
-        // gap end = a vehicle; no group indices = every position its own group).
+        // gap end = a vehicle; no group indices = every position its own group; no lateral
+        // position = not estimated).
         for (name, decl) in [
             ("class_code", "INTEGER NOT NULL DEFAULT 0"),
             ("gap_end_s", "REAL"),
             ("axle_groups", "TEXT NOT NULL DEFAULT '[]'"),
+            ("lateral_y_m", "REAL"),
         ] {
             let has: i64 = conn
                 .query_row(
@@ -129,9 +132,9 @@ impl RecordSink for SqliteSink {
                  lane, speed_mps, accel_mps2, axle_count, axle_offsets_m, spacings_m, is_group,
                  axle_weights_kn, gvw_kn, residual_rms_microstrain, reduced_chi2,
                  condition_number, cutoff_hz, vssb_speed_rms_rel, fit_residual_rel, flags,
-                 class_code, gap_end_s, axle_groups)
+                 class_code, gap_end_s, axle_groups, lateral_y_m)
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                 ?17, ?18, ?19, ?20, ?21, ?22, ?23)",
+                 ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24)",
             )
             .map_err(err)?;
         st.execute(params![
@@ -158,6 +161,7 @@ impl RecordSink for SqliteSink {
             r.class_code,
             r.gap_end_s.map(real),
             json(&r.axle_groups),
+            r.lateral_y_m.map(real),
         ])
         .map_err(err)?;
         Ok(())
@@ -185,14 +189,15 @@ pub fn read(path: &Path) -> Result<Vec<VehicleRecord>, StageError> {
             "SELECT event_id, vehicle_index, event_start_sample, entry_time_s, lane, speed_mps,
              accel_mps2, axle_count, axle_offsets_m, spacings_m, is_group, axle_weights_kn,
              gvw_kn, residual_rms_microstrain, reduced_chi2, condition_number, cutoff_hz,
-             vssb_speed_rms_rel, fit_residual_rel, flags, class_code, gap_end_s, axle_groups
+             vssb_speed_rms_rel, fit_residual_rel, flags, class_code, gap_end_s, axle_groups,
+             lateral_y_m
              FROM vehicle ORDER BY id",
         )
         .map_err(err)?;
     let rows = st
         .query_map([], |row| {
-            let mut vals = Vec::with_capacity(23);
-            for i in 0..23 {
+            let mut vals = Vec::with_capacity(24);
+            for i in 0..24 {
                 vals.push(row.get::<_, rusqlite::types::Value>(i)?);
             }
             Ok(vals)
@@ -253,6 +258,10 @@ fn decode(vals: Vec<rusqlite::types::Value>) -> Result<VehicleRecord, String> {
             v => Some(from_value(v, "gap_end_s")?),
         },
         axle_groups: js(text(next()?, "axle_groups")?, "axle_groups")?,
+        lateral_y_m: match next()? {
+            Value::Null => None,
+            v => Some(from_value(v, "lateral_y_m")?),
+        },
     })
 }
 
