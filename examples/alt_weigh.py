@@ -147,8 +147,8 @@ class VehicleRecord(ctypes.Structure):
         return "bwim.vehicle.v2"
 
 
-assert ctypes.sizeof(EventHeader) == 160 and ctypes.sizeof(AxlesRecord) == 440
-assert ctypes.sizeof(VehicleRecord) == 728
+assert ctypes.sizeof(EventHeader) == 160 and ctypes.sizeof(AxlesRecord) == 448
+assert ctypes.sizeof(VehicleRecord) == 736
 
 
 def now_ns():
