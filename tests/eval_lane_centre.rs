@@ -93,8 +93,12 @@ fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
     assert_eq!(cases.len(), 6, "one case per truck and loading");
     for case in cases {
         let truck = &case["scenario"]["truck"];
+        // Where it drives, from every girder's strains: within 0.1 m (measured ≤ 0.001 m).
+        let v = &case["vehicles"][0];
+        let (y, y_true) = (v["lateral_y_m"].as_f64(), v["lateral_true_m"].as_f64());
+        let (y, y_true) = (y.expect("a lateral position"), y_true.expect("its truth"));
+        assert!((y - y_true).abs() <= 0.1, "{truck}: lateral {y:.3} m, true {y_true:.3} m");
         if case["scenario"]["loading"] == "roadway-centre" {
-            let v = &case["vehicles"][0];
             assert_eq!(v["straddles"], true, "{truck}: at the roadway centre");
             assert!(
                 flagged(v, "lane_uncertain"),

@@ -113,12 +113,14 @@ pub fn station_rss(
 }
 
 /// The position (m) at the minimum of `rss` over stations `ys` (increasing): the vertex of the
-/// parabola through the smallest and its neighbours, kept between those neighbours; the
-/// station itself at an end of the list.
+/// parabola through the smallest and its neighbours, kept between those neighbours. `None`
+/// when the smallest is at an end of the list: the minimum is not bracketed, so the vehicle
+/// lies beyond the stations (or another vehicle's strain, not modelled, pulls it there: a
+/// truck beside one the identification missed read 2.5 m off, the stations' reach).
 pub fn minimum(ys: &[f64], rss: &[f64]) -> Option<f64> {
     let k = (0..rss.len().min(ys.len())).min_by(|&a, &b| rss[a].total_cmp(&rss[b]))?;
     if k == 0 || k + 1 >= ys.len().min(rss.len()) {
-        return Some(ys[k]);
+        return None;
     }
     let (x0, x1, x2) = (ys[k - 1], ys[k], ys[k + 1]);
     let (f0, f1, f2) = (rss[k - 1], rss[k], rss[k + 1]);
@@ -144,9 +146,11 @@ mod tests {
         let rss: Vec<f64> = ys.iter().map(|&x| f(x)).collect();
         let m = minimum(&ys, &rss).expect("a minimum");
         assert!((m - 1.3).abs() < 1e-12, "{m}");
-        // At an end: the end station.
+        // At an end: not bracketed, no position.
         let rss: Vec<f64> = ys.iter().map(|&x| (x + 1.0).powi(2)).collect();
-        assert_eq!(minimum(&ys, &rss), Some(0.0));
+        assert_eq!(minimum(&ys, &rss), None);
+        let rss: Vec<f64> = ys.iter().map(|&x| -x).collect();
+        assert_eq!(minimum(&ys, &rss), None);
     }
 
     /// Two channels whose lines differ between two stations in their lateral share: the
