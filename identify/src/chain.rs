@@ -339,12 +339,7 @@ impl Chain {
         channels
             .iter()
             .map(|&c| {
-                let name = &site.channels[c].name;
-                let il = site.weigh.influence_lines.iter().find(|il| {
-                    il.lane == self.lane
-                        && il.channel.as_deref() == Some(name)
-                        && il.lateral_y_m == lateral_y_m
-                })?;
+                let il = self.line_of(site, c, lateral_y_m)?;
                 let n = il.microstrain_per_kn.len();
                 if n < 2 || il.dx_m.is_nan() || il.dx_m <= 0.0 {
                     return None;
@@ -366,6 +361,22 @@ impl Chain {
             .collect()
     }
 
+    /// The site's line of channel `c` for a load in this lane at lateral station `lateral_y_m`
+    /// (`None`: the lane's centre), if it has one.
+    pub fn line_of<'a>(
+        &self,
+        site: &'a Site,
+        c: usize,
+        lateral_y_m: Option<f64>,
+    ) -> Option<&'a bwim_site::InfluenceLine> {
+        let name = &site.channels[c].name;
+        site.weigh.influence_lines.iter().find(|il| {
+            il.lane == self.lane
+                && il.channel.as_deref() == Some(name)
+                && il.lateral_y_m == lateral_y_m
+        })
+    }
+
     /// The lateral stations of this lane's lines (`lateral_y_m` of the site's per-channel
     /// lines, m from the left kerb) at which every gauge of the chain has a line, increasing.
     pub fn lateral_stations(&self, site: &Site) -> Vec<f64> {
@@ -378,7 +389,7 @@ impl Chain {
             .collect();
         ys.sort_by(f64::total_cmp);
         ys.dedup();
-        ys.retain(|&y| self.lines_for(site, &self.channels, Some(y)).is_some());
+        ys.retain(|&y| self.channels.iter().all(|&c| self.line_of(site, c, Some(y)).is_some()));
         ys
     }
 

@@ -181,14 +181,19 @@ impl Identifier {
         let s = site.identify.clone();
         let all: Vec<Chain> =
             (0..site.lanes.len()).map(|li| Chain::new(site, li)).collect::<Result<_, _>>()?;
-        let lateral_channels: Vec<usize> = if s.lateral_stations && s.use_channel_influence_lines {
+        let use_lateral = s.lateral_stations && s.use_channel_influence_lines;
+        // Each chain's stations, found once (empty with the step off).
+        let stations: Vec<Vec<f64>> = all
+            .iter()
+            .map(|ch| if use_lateral { ch.lateral_stations(site) } else { Vec::new() })
+            .collect();
+        let lateral_channels: Vec<usize> = if use_lateral {
             (0..site.channels.len())
                 .filter(|&c| {
-                    all.iter().all(|ch| {
-                        let stations = ch.lateral_stations(site);
+                    all.iter().zip(&stations).all(|(ch, st)| {
                         std::iter::once(None)
-                            .chain(stations.into_iter().map(Some))
-                            .all(|y| ch.lines_for(site, &[c], y).is_some())
+                            .chain(st.iter().copied().map(Some))
+                            .all(|y| ch.line_of(site, c, y).is_some())
                     })
                 })
                 .collect()
@@ -196,7 +201,7 @@ impl Identifier {
             Vec::new()
         };
         let mut chains = Vec::new();
-        for (li, chain) in all.into_iter().enumerate() {
+        for (li, (chain, chain_stations)) in all.into_iter().zip(stations).enumerate() {
             let needs_beam = s.nuisance_modes > 0 || s.fit_signal == FitSignal::IsolatedThenGlobal;
             let beam =
                 if needs_beam { Some(BeamModel::new(&site.bridge, &chain.x)?) } else { None };
@@ -222,7 +227,7 @@ impl Identifier {
                 has_lateral.then(|| chain.lines_for(site, &lateral_channels, None)).flatten();
             let centre_y = site.lanes[li].centre_y_m;
             let stations: Vec<f64> = if has_lateral {
-                chain.lateral_stations(site).into_iter().filter(|y| *y != centre_y).collect()
+                chain_stations.into_iter().filter(|y| *y != centre_y).collect()
             } else {
                 Vec::new()
             };
@@ -411,21 +416,22 @@ impl Identifier {
                 bases[k] = self.lateral_bases(lane_vehicles[k].chain, y);
             }
             for (k, lv) in lane_vehicles.iter().enumerate() {
-                let (Some(b), Some((f, groups, interferers))) = (&bases[k], &results[k]) else {
+                let (Some(b), Some((f, _, interferers))) = (&bases[k], &results[k]) else {
                     continue;
                 };
                 let view = self.view(&runs, lv.chain, Some(b));
                 let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
                 let all = with_interferers(own, interferers);
-                match self.fit_iso(lv.chain, &view, &all, f.vehicles[0].v) {
-                    Some(g)
-                        if g.vehicles[0].taus.windows(2).all(|w| w[1] > w[0])
-                            && !s.at_speed_bound(g.vehicles[0].v)
-                            && (g.vehicles[0].v / f.vehicles[0].v - 1.0).abs()
-                                <= s.lateral_refit_max_change =>
-                    {
-                        results[k] = Some((g, groups.clone(), interferers.clone()));
-                    }
+                let v0 = f.vehicles[0].v;
+                let refit = self.fit_iso(lv.chain, &view, &all, v0).filter(|g| {
+                    let v = g.vehicles[0].v;
+                    g.vehicles[0].taus.windows(2).all(|w| w[1] > w[0])
+                        && !s.at_speed_bound(v)
+                        && (v / v0 - 1.0).abs() <= s.lateral_refit_max_change
+                });
+                // The refit replaces the fit; its groups and interferers stay.
+                match (refit, results[k].as_mut()) {
+                    (Some(g), Some(kept)) => kept.0 = g,
                     _ => bases[k] = None,
                 }
             }

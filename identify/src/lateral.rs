@@ -91,23 +91,40 @@ pub fn station_rss(
         }
     }
     let yy = y.norm_squared();
+    // The other vehicles' and the baselines' columns are the same at every station: their
+    // Gram block and right-hand side are formed once; per station only the vehicle's own.
+    let fixed = a.columns(n_own, n_cols - n_own);
+    let (g_ff, fy) = (fixed.tr_mul(&fixed), fixed.tr_mul(&y));
+    let mut g = DMatrix::<f64>::zeros(n_cols, n_cols);
+    g.view_mut((n_own, n_own), (n_cols - n_own, n_cols - n_own)).copy_from(&g_ff);
+    let mut aty = DVector::<f64>::zeros(n_cols);
+    aty.rows_mut(n_own, n_cols - n_own).copy_from(&fy);
     let mut out = Vec::with_capacity(stations.len());
     for lines in stations {
         if lines.len() != nch {
             return None;
         }
         fill(&mut a, 0, own.0, own.1, lines);
+        let own_cols = a.columns(0, n_own);
+        let fixed = a.columns(n_own, n_cols - n_own);
+        let g_of = own_cols.tr_mul(&fixed);
+        g.view_mut((0, 0), (n_own, n_own)).copy_from(&own_cols.tr_mul(&own_cols));
+        g.view_mut((0, n_own), (n_own, n_cols - n_own)).copy_from(&g_of);
+        g.view_mut((n_own, 0), (n_cols - n_own, n_own)).copy_from(&g_of.transpose());
+        aty.rows_mut(0, n_own).copy_from(&own_cols.tr_mul(&y));
         // Normal equations with unit-scaled columns (a column of an interferer outside the
         // rows is zero: left out).
-        let norms: Vec<f64> = (0..n_cols).map(|j| a.column(j).norm()).collect();
+        let norms: Vec<f64> = (0..n_cols).map(|j| g[(j, j)].max(0.0).sqrt()).collect();
         let nmax = norms.iter().fold(0.0, |m: f64, x| m.max(*x));
         let keep: Vec<usize> = (0..n_cols).filter(|&j| norms[j] > 1e-9 * nmax).collect();
-        let sub = DMatrix::from_fn(n_rows, keep.len(), |r, k| a[(r, keep[k])] / norms[keep[k]]);
-        let g = sub.tr_mul(&sub);
-        let aty = sub.tr_mul(&y);
-        let chol = g.cholesky()?;
-        let alpha = chol.solve(&aty);
-        out.push((yy - alpha.dot(&aty)).max(0.0));
+        let k = keep.len();
+        let gs = DMatrix::from_fn(k, k, |p, q| {
+            g[(keep[p], keep[q])] / (norms[keep[p]] * norms[keep[q]])
+        });
+        let rhs = DVector::from_fn(k, |p, _| aty[keep[p]] / norms[keep[p]]);
+        let chol = gs.cholesky()?;
+        let alpha = chol.solve(&rhs);
+        out.push((yy - alpha.dot(&rhs)).max(0.0));
     }
     Some(out)
 }
