@@ -227,18 +227,22 @@ pub fn theoretical_lines(
             }
         }
     }
+    // One static model for every line; at each station one wheel shape per ordinate serves all
+    // channels (the lines differ only in the gauge they read).
+    let sm = static_model(bridge, site, &settings)?;
     let mut lines = Vec::new();
     for lane in &site.lanes {
-        lines.push(theoretical_influence_line(bridge, site, lane.id, &settings)?);
+        let weigh: Vec<(String, f64)> =
+            lane.weigh_channels.iter().cloned().zip(lane.weigh_weights()).collect();
+        let mut sets = vec![(signal(site, &weigh)?, None)];
+        lines.extend(lines_at(&sm, bridge, lane, &sets, None, &settings));
+        sets.clear();
+        for ch in &channels {
+            sets.push((signal(site, &[(ch.to_string(), 1.0)])?, Some(ch.to_string())));
+        }
         let stations = settings.lateral_stations(lane.centre_y_m, site.bridge.width_m);
         for y in std::iter::once(None).chain(stations.into_iter().map(Some)) {
-            for ch in &channels {
-                let terms = [(ch.to_string(), 1.0)];
-                let mut il =
-                    influence_line(bridge, site, lane, &terms, Some(ch.to_string()), y, &settings)?;
-                il.lateral_y_m = y;
-                lines.push(il);
-            }
+            lines.extend(lines_at(&sm, bridge, lane, &sets, y, &settings));
         }
     }
     Ok(lines)
@@ -253,16 +257,26 @@ pub fn default_site_with_lines() -> Result<Site, SimError> {
     Ok(site)
 }
 
-fn influence_line(
+/// A weighted sum of channels `Σ w_i ε_i` as (channel index, weight) pairs.
+type Signal = Vec<(usize, f64)>;
+
+fn signal(site: &Site, terms: &[(String, f64)]) -> Result<Signal, SimError> {
+    terms
+        .iter()
+        .map(|(name, w)| {
+            site.channel_index(name)
+                .map(|c| (c, *w))
+                .ok_or_else(|| SimError::Site(format!("no channel {name:?}")))
+        })
+        .collect()
+}
+
+/// The settings checked and the static model of `bridge` with the site's gauges.
+fn static_model(
     bridge: &BridgeModel,
     site: &Site,
-    lane: &Lane,
-    terms: &[(String, f64)],
-    channel: Option<String>,
-    lateral_y_m: Option<f64>,
     settings: &InfluenceLineSettings,
-) -> Result<InfluenceLine, SimError> {
-    let y = lateral_y_m.unwrap_or(lane.centre_y_m);
+) -> Result<StaticModel, SimError> {
     if !(settings.dx_m.is_finite() && settings.dx_m > 0.0) {
         return Err(SimError::settings("dx_m", format!("must be > 0, got {}", settings.dx_m)));
     }
@@ -272,41 +286,66 @@ fn influence_line(
             format!("must be ≥ 0, got {}", settings.track_m),
         ));
     }
-    let gauges = site_gauges(site)?;
-    let sm = StaticModel::new(bridge, &gauges)?;
-    let mut idx = Vec::with_capacity(terms.len());
-    for (name, w) in terms {
-        idx.push((
-            site.channel_index(name)
-                .ok_or_else(|| SimError::Site(format!("no channel {name:?}")))?,
-            *w,
-        ));
-    }
+    StaticModel::new(bridge, &site_gauges(site)?)
+}
+
+fn influence_line(
+    bridge: &BridgeModel,
+    site: &Site,
+    lane: &Lane,
+    terms: &[(String, f64)],
+    channel: Option<String>,
+    lateral_y_m: Option<f64>,
+    settings: &InfluenceLineSettings,
+) -> Result<InfluenceLine, SimError> {
+    let sm = static_model(bridge, site, settings)?;
+    let sets = [(signal(site, terms)?, channel)];
+    let mut lines = lines_at(&sm, bridge, lane, &sets, lateral_y_m, settings);
+    Ok(lines.remove(0))
+}
+
+/// The lines of every signal in `sets` (with the channel each line names) for a 1 kN axle
+/// driving at `lateral_y_m` (the lane's centre for `None`, and the line then carries no
+/// station): one wheel shape per ordinate, read by every signal.
+fn lines_at(
+    sm: &StaticModel,
+    bridge: &BridgeModel,
+    lane: &Lane,
+    sets: &[(Signal, Option<String>)],
+    lateral_y_m: Option<f64>,
+    settings: &InfluenceLineSettings,
+) -> Vec<InfluenceLine> {
+    let y = lateral_y_m.unwrap_or(lane.centre_y_m);
     let length = bridge.length_m();
     let n = (length / settings.dx_m + 1e-9).floor() as usize + 1;
     let mut shape = WheelShape::default();
-    let mut ordinates = Vec::with_capacity(n);
+    let mut ordinates = vec![Vec::with_capacity(n); sets.len()];
     for k in 0..n {
         let x = (k as f64 * settings.dx_m).min(length);
         shape.clear();
         // 1 kN = 1000 N on two wheels.
         sm.fe.wheel_shape(x, y - 0.5 * settings.track_m, 500.0, &mut shape);
         sm.fe.wheel_shape(x, y + 0.5 * settings.track_m, 500.0, &mut shape);
-        let v: f64 = idx
-            .iter()
-            .map(|&(c, w)| w * sm.gauges.strain_per_unit_down(c, &shape, &sm.fe.stations))
-            .sum();
-        ordinates.push(v);
+        for ((idx, _), out) in sets.iter().zip(&mut ordinates) {
+            let v: f64 = idx
+                .iter()
+                .map(|&(c, w)| w * sm.gauges.strain_per_unit_down(c, &shape, &sm.fe.stations))
+                .sum();
+            out.push(v);
+        }
     }
-    Ok(InfluenceLine {
-        lane: lane.id,
-        channel,
-        x0_m: 0.0,
-        dx_m: settings.dx_m,
-        microstrain_per_kn: ordinates,
-        source: "theoretical".into(),
-        lateral_y_m: None,
-    })
+    sets.iter()
+        .zip(ordinates)
+        .map(|((_, channel), microstrain_per_kn)| InfluenceLine {
+            lane: lane.id,
+            channel: channel.clone(),
+            x0_m: 0.0,
+            dx_m: settings.dx_m,
+            microstrain_per_kn,
+            source: "theoretical".into(),
+            lateral_y_m,
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -365,5 +404,50 @@ mod tests {
         let paper = BridgeModel::paper_default().diaphragms[0];
         assert_eq!(b.diaphragms[1], Diaphragm { x_m: 11.0, ..paper });
         assert_eq!(paper, Diaphragm::paper(0.0));
+    }
+
+    #[test]
+    fn the_site_lines_equal_each_line_built_alone() {
+        // `theoretical_lines` builds one static model and reads every channel from one wheel
+        // shape per ordinate; each of its lines must equal the line built on its own.
+        let site = default_site();
+        let bridge = BridgeModel::from_site(&site).expect("paper");
+        let lines = theoretical_lines(&bridge, &site).expect("lines");
+        let s = InfluenceLineSettings::default();
+        let stations = s.lateral_stations(site.lanes[0].centre_y_m, site.bridge.width_m).len()
+            + s.lateral_stations(site.lanes[1].centre_y_m, site.bridge.width_m).len();
+        // Per lane: the weighing line and ten channels at the centre; ten per station.
+        assert_eq!(lines.len(), 2 * 11 + 10 * stations);
+        for lane in &site.lanes {
+            let alone = theoretical_influence_line(&bridge, &site, lane.id, &s).expect("lane");
+            let l = lines.iter().find(|l| l.lane == lane.id && l.channel.is_none()).expect("w");
+            assert_eq!(l.microstrain_per_kn, alone.microstrain_per_kn);
+            for ch in ["G2_x8", "G3_x14", "G4_x10"] {
+                let alone = theoretical_channel_influence_line(&bridge, &site, lane.id, ch, &s)
+                    .expect("channel");
+                let l = lines
+                    .iter()
+                    .find(|l| {
+                        l.lane == lane.id
+                            && l.channel.as_deref() == Some(ch)
+                            && l.lateral_y_m.is_none()
+                    })
+                    .expect("centre line");
+                assert_eq!(l.microstrain_per_kn, alone.microstrain_per_kn, "{ch}");
+                assert!(l.microstrain_per_kn.iter().any(|&v| v != 0.0), "{ch}");
+            }
+        }
+        // A station's line is the channel's line for a load there: off the centre towards
+        // girder 3, lane 1's load strains G3 more than at the centre.
+        let at = |y: Option<f64>| {
+            let l = lines
+                .iter()
+                .find(|l| {
+                    l.lane == 1 && l.channel.as_deref() == Some("G3_x10") && l.lateral_y_m == y
+                })
+                .expect("line");
+            l.microstrain_per_kn.iter().cloned().fold(f64::MIN, f64::max)
+        };
+        assert!(at(Some(3.125)) > 1.2 * at(None), "{} vs {}", at(Some(3.125)), at(None));
     }
 }
