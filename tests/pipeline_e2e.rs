@@ -177,21 +177,22 @@ fn weighed(stdout: &str) -> Option<u64> {
     stdout.lines().find_map(|l| l.strip_prefix("bwim run: ")?.split(' ').next()?.parse().ok())
 }
 
-/// The rows of a run's vehicle table: (event, vehicle, lane, km/h to 0.1, GVW kN).
+/// The rows of a run's vehicle table: (event, vehicle, lane, km/h to 0.1, GVW kN); the lateral
+/// position's column (`y m`, a number or `-`) is skipped.
 fn vehicle_rows(stdout: &str) -> Vec<(u64, u32, u32, String, f64)> {
     stdout
         .lines()
         .filter_map(|l| {
             let f: Vec<&str> = l.split_whitespace().collect();
-            if f.len() < 6 {
+            if f.len() < 7 {
                 return None;
             }
             Some((
                 f[0].parse().ok()?,
                 f[1].parse().ok()?,
                 f[2].parse().ok()?,
-                f[3].to_string(),
-                f[5].parse().ok()?,
+                f[4].to_string(),
+                f[6].parse().ok()?,
             ))
         })
         .collect()

@@ -901,15 +901,20 @@ fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
     let s = &r.seen;
     if vehicles_table && !s.records.is_empty() {
         println!(
-            "{:>6} {:>3} {:>5} {:>8} {:>6} {:>9}  flags",
-            "event", "veh", "lane", "km/h", "axles", "GVW kN"
+            "{:>6} {:>3} {:>5} {:>6} {:>8} {:>6} {:>9}  flags",
+            "event", "veh", "lane", "y m", "km/h", "axles", "GVW kN"
         );
         for v in &s.records {
+            // The lateral position (m from the deck's left edge) where identification read
+            // one; 0 on the wire means none.
+            let y = v.quality.lateral_y_m;
+            let y = if y > 0.0 { format!("{y:.2}") } else { "-".to_string() };
             println!(
-                "{:>6} {:>3} {:>5} {:>8.1} {:>6} {:>9.1}  {:#x}",
+                "{:>6} {:>3} {:>5} {:>6} {:>8.1} {:>6} {:>9.1}  {:#x}",
                 v.event_id,
                 v.vehicle_index,
                 v.lane,
+                y,
                 v.speed_m_s * 3.6,
                 v.axle_count,
                 v.gvw_kn,
