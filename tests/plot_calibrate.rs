@@ -153,6 +153,7 @@ fn calibration_recovers_the_theoretical_lines_and_plot_draws_an_event() {
     let summary = String::from_utf8_lossy(&res.stdout);
     assert!(summary.contains("lane 1 weighing sum"), "{summary}");
     assert!(summary.contains("no line written"), "lane 2 has no run: {summary}");
+    assert!(summary.contains("only the weighing signals are calibrated"), "{summary}");
 
     let cal = lines(&out);
     let theory = lines(&runs[0].join("il.toml"));

@@ -30,6 +30,11 @@
 //!   `--smoothness`), supports pinned to zero per `weigh.calibration_pin_supports`. Lanes
 //!   without runs get no line.
 //!
+//! Only the weighing signals are calibrated: the chain gauges' lines calibrated from realistic
+//! runs made identification worse than its theoretical VSSB responses (ARCHITECTURE.md,
+//! "Calibration writes the weighing lines only"), so a site whose line file is this one
+//! identifies on those.
+//!
 //! Writes `--out` as an influence-line file (`[[influence_line]]` tables, `source =
 //! "calibrated"`, for linear interpolation) and prints per line: ordinates, peak, and the fit
 //! residual, the RMS over every run sample of measured − Σ W_i·I(x_i(t)) with the calibrated
@@ -444,6 +449,12 @@ pub fn run(args: &Args) -> Result<()> {
     if !uncalibrated.is_empty() {
         println!("no run in lane(s) {uncalibrated:?}: no line written for them");
     }
+    println!(
+        "note: only the weighing signals are calibrated; a site whose line file is this one \
+         identifies on the theoretical VSSB responses (lines of the chain gauges calibrated \
+         from realistic runs read worse: ARCHITECTURE.md, \"Calibration writes the weighing \
+         lines only\")"
+    );
     println!("written {}", args.out.display());
     Ok(())
 }
