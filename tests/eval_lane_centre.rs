@@ -67,27 +67,39 @@ fn eval_json(tag: &str, args: &[&str]) -> Value {
         .expect("eval.json is JSON")
 }
 
+/// The arguments of single trucks `trucks` at `speed` m/s on `road` at `loadings`, no noise,
+/// `seeds` seeds, nothing else of the matrix.
+fn single_trucks<'a>(
+    trucks: &'a str,
+    speed: &'a str,
+    road: &'a str,
+    loadings: &'a str,
+    seeds: &'a str,
+) -> [&'a str; 15] {
+    [
+        "--trucks",
+        trucks,
+        "--speeds",
+        speed,
+        "--roads",
+        road,
+        "--loadings",
+        loadings,
+        "--noise",
+        "0",
+        "--no-two-trucks",
+        "--no-accel",
+        "--no-following",
+        "--seeds",
+        seeds,
+    ]
+}
+
 #[test]
 fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
     let report = eval_json(
         "lane-centre",
-        &[
-            "--trucks",
-            "2-axle,3-axle,5-axle",
-            "--speeds",
-            "10",
-            "--roads",
-            "smooth",
-            "--loadings",
-            "lane1-centre,roadway-centre",
-            "--noise",
-            "0",
-            "--no-two-trucks",
-            "--no-accel",
-            "--no-following",
-            "--seeds",
-            "1",
-        ],
+        &single_trucks("2-axle,3-axle,5-axle", "10", "smooth", "lane1-centre,roadway-centre", "1"),
     );
     let cases = report["case_results"].as_array().expect("case_results");
     assert_eq!(cases.len(), 6, "one case per truck and loading");
@@ -145,26 +157,8 @@ fn lane_centre_trucks_on_a_smooth_road_read_near_exactly() {
 /// −0.7, +22.1 and +10.4 %).
 #[test]
 fn a_fit_at_the_speed_bound_gives_way_to_the_detection() {
-    let report = eval_json(
-        "speed-bound",
-        &[
-            "--trucks",
-            "2-axle",
-            "--speeds",
-            "15",
-            "--roads",
-            "average",
-            "--loadings",
-            "lane1-centre",
-            "--noise",
-            "0",
-            "--no-two-trucks",
-            "--no-accel",
-            "--no-following",
-            "--seeds",
-            "3",
-        ],
-    );
+    let report =
+        eval_json("speed-bound", &single_trucks("2-axle", "15", "average", "lane1-centre", "3"));
     let cases = report["case_results"].as_array().expect("case_results");
     assert_eq!(cases.len(), 3, "three seeds");
     for case in cases {
@@ -356,4 +350,67 @@ fn a_truck_cut_in_two_by_the_clustering_is_one_record() {
     let gvw = v["gvw_kn"].as_f64().expect("weighed");
     let truth = v["gvw_true_kn"].as_f64().expect("true GVW");
     assert!((gvw / truth - 1.0).abs() < 0.1, "GVW {gvw} kN of {truth}");
+}
+
+/// `--simulate-site`: the traffic crosses a bridge 20 % stiffer than the site file says (girder
+/// inertia × 1.2), read with the nominal bridge's lines. Identification stands it (the lines'
+/// shapes hardly change; measured: speed within 0.13 %), weighing does not (every strain is
+/// 1/1.2 of the nominal: GVW −16.67 %, what calibrating the weighing lines is for). A bridge of
+/// another span is refused.
+#[test]
+fn a_stiffer_bridge_than_the_site_says_is_read_alike_and_weighed_light() {
+    let dir = TempDir(
+        std::env::temp_dir().join(format!("bwim-test-eval-stiff-site-{}", std::process::id())),
+    );
+    let sim = Command::new(env!("CARGO_BIN_EXE_bwim"))
+        .args(["simulate", "--no-csv", "--out"])
+        .arg(&dir.0)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("run bwim simulate");
+    assert!(sim.success(), "bwim simulate failed");
+    let site = std::fs::read_to_string(dir.0.join("site.toml")).expect("site.toml");
+    let replace = |s: &str, a: &str, b: &str| -> String {
+        assert!(s.contains(a), "site.toml has no {a:?}");
+        s.replacen(a, b, 1)
+    };
+    let line = site
+        .lines()
+        .find(|l| l.starts_with("inertia_m4 = "))
+        .expect("the site's girder inertia")
+        .to_string();
+    let inertia: f64 =
+        line["inertia_m4 = ".len()..].trim().parse().expect("the inertia is a number");
+    let stiff = replace(&site, &line, &format!("inertia_m4 = {}", 1.2 * inertia));
+    let stiff_path = dir.0.join("stiff.toml");
+    std::fs::write(&stiff_path, stiff).expect("write stiff.toml");
+    let stiff_arg = stiff_path.to_str().expect("utf-8 path");
+    let report = eval_json(
+        "stiff",
+        &[
+            &single_trucks("3-axle", "10", "smooth", "lane1-centre", "1")[..],
+            &["--simulate-site", stiff_arg],
+        ]
+        .concat(),
+    );
+    let v = &report["case_results"][0]["vehicles"][0];
+    assert_eq!(v["found"], true, "not found: {v}");
+    assert_eq!(v["axle_count"], v["axle_count_true"], "axle positions: {v}");
+    let speed = v["speed_err_pct"].as_f64().expect("speed error");
+    assert!(speed.abs() <= 0.5, "speed error {speed:+.3} %");
+    let gvw = v["gvw_err_pct"].as_f64().expect("GVW error");
+    let expected = 100.0 * (1.0 / 1.2 - 1.0);
+    assert!((gvw - expected).abs() <= 1.0, "GVW error {gvw:+.2} %, expected {expected:+.2} %");
+
+    let long = replace(&site, "spans_m = [20.0]", "spans_m = [22.0]");
+    let long_path = dir.0.join("long.toml");
+    std::fs::write(&long_path, long).expect("write long.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_bwim"))
+        .args(["eval", "--quick", "--simulate-site"])
+        .arg(&long_path)
+        .output()
+        .expect("run bwim eval");
+    assert!(!out.status.success(), "another span was accepted");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--simulate-site") && err.contains("[22.0]"), "{err}");
 }

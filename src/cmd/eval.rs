@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context as _, Result, bail};
 use bwim::eval::cases::{Loading, Matrix};
 use bwim::eval::{report, run};
+use bwim_sim::BridgeModel;
 use bwim_sim::road::RoadClass;
 use bwim_sim::vehicle::TruckKind;
 
@@ -28,6 +29,13 @@ pub struct Args {
     /// Evaluate on this site's bridge model instead of the built-in bridge.
     #[arg(long)]
     pub site: Option<PathBuf>,
+    /// Simulate the traffic on this site's bridge description (spans, girders, diaphragms,
+    /// supports, section) while identifying and weighing with `--site`'s (or the built-in
+    /// site's) lines and settings: how the reading stands a bridge model that is not the real
+    /// bridge. Its span lengths, deck width and girder count must be `--site`'s (the gauges,
+    /// lanes and loading positions are `--site`'s).
+    #[arg(long)]
+    pub simulate_site: Option<PathBuf>,
     /// Only these trucks (comma-separated: 2-axle,3-axle,5-axle).
     #[arg(long, value_delimiter = ',')]
     pub trucks: Option<Vec<TruckKind>>,
@@ -101,7 +109,10 @@ pub fn run_cmd(args: &Args) -> Result<()> {
     if args.no_following {
         matrix.following_gaps_m.clear();
     }
-    let ctx = super::context(args.site.as_deref())?;
+    let mut ctx = super::context(args.site.as_deref())?;
+    if let Some(path) = &args.simulate_site {
+        ctx.bridge = simulated_bridge(&ctx.site, path)?;
+    }
     let threads =
         args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let tty = std::io::stderr().is_terminal();
@@ -130,4 +141,28 @@ pub fn run_cmd(args: &Args) -> Result<()> {
         bail!("{} scenario(s) failed to run", r.failures.len());
     }
     Ok(())
+}
+
+/// The bridge model of the site file at `path`, to simulate on in place of `site`'s: its spans,
+/// deck width and girder count must be `site`'s (the gauges and lanes are `site`'s).
+fn simulated_bridge(site: &bwim_site::Site, path: &std::path::Path) -> Result<BridgeModel> {
+    let other = super::load_site(Some(path))?;
+    let (a, b) = (&site.bridge, &other.bridge);
+    if a.spans_m != b.spans_m || a.width_m != b.width_m || a.girder_y_m.len() != b.girder_y_m.len()
+    {
+        bail!(
+            "--simulate-site {}: spans {:?} m, width {} m, {} girders differ from the evaluated \
+             site's ({:?} m, {} m, {} girders); only the bridge's stiffness, supports, \
+             diaphragms and girder positions may differ",
+            path.display(),
+            b.spans_m,
+            b.width_m,
+            b.girder_y_m.len(),
+            a.spans_m,
+            a.width_m,
+            a.girder_y_m.len()
+        );
+    }
+    BridgeModel::from_site(&other)
+        .with_context(|| format!("building the bridge model of {}", path.display()))
 }
