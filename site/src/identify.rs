@@ -39,6 +39,27 @@ pub enum FitSignal {
     IsolatedThenGlobal,
 }
 
+/// Where identification takes the per-channel influence lines of the chains' gauges from
+/// (`identify.chain_lines`). Applied where the identification is set up (`bwim-stages`'
+/// identify step, which builds the bridge model's lines); the identification library itself
+/// reads `weigh.influence_lines`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ChainLines {
+    /// The site's own lines when they hold one of every chain gauge for a load in every lane,
+    /// else the lines of the site's bridge description (the FE model, as `bwim simulate`
+    /// writes them, lateral stations included). A calibrated site (`bwim calibrate` writes
+    /// the weighing signals' lines only) is thus identified with the model's shapes and
+    /// weighed with its calibrated lines.
+    #[default]
+    Auto,
+    /// The site's own lines only: without a line of every chain gauge the chains are fitted
+    /// with the 1-D triangles (Eq. 11).
+    Site,
+    /// Always the lines of the site's bridge description, whatever lines the site holds.
+    BridgeModel,
+}
+
 /// Identification settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -252,6 +273,11 @@ pub struct IdentifySettings {
     /// sharing and the cross-members' transfer forces are then in the responses. Without such
     /// lines (or with `false`) the exact triangles of the 1-D chain are used.
     pub use_channel_influence_lines: bool,
+    /// Where the chains' per-channel lines come from: `auto` (default), `site` or
+    /// `bridge_model` ([`ChainLines`]). Measured (ARCHITECTURE.md, "A bridge that is not the
+    /// site's description"): the FE lines of a wrong bridge model cost the identification
+    /// little, a site without chain lines (the 1-D triangles) much more.
+    pub chain_lines: ChainLines,
     /// With influence-line responses: also fit the transfer-force groups (see
     /// `transfer_force_x_m`) for what the lines miss: a vehicle off the lane centre, for which
     /// the lines' share of the cross-member force is wrong. (Measured on `bwim eval --quick`
@@ -344,6 +370,7 @@ impl Default for IdentifySettings {
             transfer_force_x_m: None,
             detect_skip_transfer_vssbs: true,
             use_channel_influence_lines: true,
+            chain_lines: ChainLines::default(),
             influence_lines_transfer_force: true,
             report_group_axles: true,
             group_axle_min_load_ratio: 0.4,

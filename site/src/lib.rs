@@ -34,7 +34,7 @@ pub use channel::Channel;
 pub use classify::{CLASS_SCHEMES, ClassifySettings};
 pub use error::SiteError;
 pub use filter::{CutoffRule, DetectionSettings, FilterSettings, HealthSettings, TriggerPolarity};
-pub use identify::{FitSignal, IdentifySettings, SpeedMethod};
+pub use identify::{ChainLines, FitSignal, IdentifySettings, SpeedMethod};
 pub use lane::{Direction, Lane};
 pub use load::{InfluenceLineFile, load, save};
 pub use raw_log::{MIN_SEGMENT_BYTES, RawLogSettings, RawLogSync};

@@ -31,9 +31,9 @@
 //!   without runs get no line.
 //!
 //! Only the weighing signals are calibrated: the chain gauges' lines calibrated from realistic
-//! runs made identification worse than its theoretical VSSB responses (ARCHITECTURE.md,
-//! "Calibration writes the weighing lines only"), so a site whose line file is this one
-//! identifies on those.
+//! runs made identification worse (ARCHITECTURE.md, "Calibration writes the weighing lines
+//! only"); a site whose line file is this one is identified with the lines of its bridge
+//! description's FE model (`identify.chain_lines = "auto"`) and weighed with these.
 //!
 //! Writes `--out` as an influence-line file (`[[influence_line]]` tables, `source =
 //! "calibrated"`, for linear interpolation) and prints per line: ordinates, peak, and the fit
@@ -451,9 +451,9 @@ pub fn run(args: &Args) -> Result<()> {
     }
     println!(
         "note: only the weighing signals are calibrated; a site whose line file is this one \
-         identifies on the theoretical VSSB responses (lines of the chain gauges calibrated \
-         from realistic runs read worse: ARCHITECTURE.md, \"Calibration writes the weighing \
-         lines only\")"
+         is identified with its bridge description's FE lines (identify.chain_lines = \"auto\"; \
+         lines of the chain gauges calibrated from realistic runs read worse: ARCHITECTURE.md, \
+         \"Calibration writes the weighing lines only\")"
     );
     println!("written {}", args.out.display());
     Ok(())

@@ -97,7 +97,9 @@ pub fn identify_event(
 ) -> Result<Vec<VehicleAxles>, String> {
     let raw = split(&event.data, event.channels, event.len);
     let filt = split(&filtered.data, filtered.channels, filtered.len);
-    Identifier::new(site)
+    // The site identification is set up with, as the identify stage's (`identify.chain_lines`).
+    let site = bwim_stages::chain_lines::identify_site(site).map_err(|e| e.to_string())?;
+    Identifier::new(&site)
         .and_then(|id| {
             id.identify(&IdWindow {
                 fs_hz: event.fs,

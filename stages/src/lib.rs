@@ -17,6 +17,7 @@
 //! read received slices in place. The per-block work (the detector's baseline and trigger) is a
 //! loop over the loaned block and allocates nothing.
 
+pub mod chain_lines;
 pub mod cli;
 pub mod convert;
 pub mod cpu;

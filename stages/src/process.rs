@@ -43,6 +43,10 @@ pub enum PipelineError {
     /// The class table (`classify` in the site file).
     #[error("classify: {0}")]
     Classify(#[from] bwim_classify::TableError),
+    /// The lines of the site's bridge description for identification
+    /// (`identify.chain_lines`).
+    #[error("identify: the bridge model's influence lines (identify.chain_lines): {0}")]
+    BridgeLines(#[from] bwim_sim::SimError),
 }
 
 /// What became of one event.
@@ -68,9 +72,11 @@ pub struct IdentifyStep {
 }
 
 impl IdentifyStep {
-    /// Prepares the identification of `site`.
+    /// Prepares the identification of `site`, with the chain lines `identify.chain_lines`
+    /// names ([`crate::chain_lines::identify_site`]).
     pub fn new(site: &Site) -> Result<Self, PipelineError> {
-        Ok(IdentifyStep { identifier: Identifier::new(site)?, settings: site.identify.clone() })
+        let own = crate::chain_lines::identify_site(site)?;
+        Ok(IdentifyStep { identifier: Identifier::new(&own)?, settings: site.identify.clone() })
     }
 
     /// The vehicles of one window.
