@@ -50,7 +50,9 @@ pub enum ChainLines {
     /// else the lines of the site's bridge description (the FE model, as `bwim simulate`
     /// writes them, lateral stations included). A calibrated site (`bwim calibrate` writes
     /// the weighing signals' lines only) is thus identified with the model's shapes and
-    /// weighed with its calibrated lines.
+    /// weighed with its calibrated lines. A site that does not describe its girders'
+    /// section (`bridge.section`), or whose model cannot be built, keeps its own lines (a
+    /// warning is logged).
     #[default]
     Auto,
     /// The site's own lines only: without a line of every chain gauge the chains are fitted

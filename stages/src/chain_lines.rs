@@ -29,20 +29,44 @@ pub fn has_chain_lines(site: &Site) -> bool {
 }
 
 /// The site identification is set up with: `site`, or (`bridge_model`, or `auto` without
-/// [`has_chain_lines`]) `site` with its lines replaced by its bridge description's.
+/// [`has_chain_lines`]) `site` with its lines replaced by its bridge description's. `auto`
+/// keeps `site` as it is when the site does not describe its girders' section (the model
+/// would be the paper's bridge with this one's geometry) or the model cannot be built (both
+/// logged as a warning): its chains are then fitted with the 1-D triangles, as before.
 pub fn identify_site(site: &Site) -> Result<Cow<'_, Site>, PipelineError> {
-    let model = match site.identify.chain_lines {
-        ChainLines::Site => false,
-        ChainLines::BridgeModel => true,
-        ChainLines::Auto => !has_chain_lines(site),
-    };
-    if !model || !site.identify.use_channel_influence_lines {
+    if !site.identify.use_channel_influence_lines {
         return Ok(Cow::Borrowed(site));
     }
-    let bridge = bwim_sim::BridgeModel::from_site(site)?;
-    let mut own = site.clone();
-    own.weigh.influence_lines = bwim_sim::theoretical_lines(&bridge, site)?;
-    Ok(Cow::Owned(own))
+    let auto = match site.identify.chain_lines {
+        ChainLines::Site => return Ok(Cow::Borrowed(site)),
+        ChainLines::BridgeModel => false,
+        ChainLines::Auto if has_chain_lines(site) => return Ok(Cow::Borrowed(site)),
+        ChainLines::Auto => true,
+    };
+    if auto && site.bridge.section.is_none() {
+        crate::log_warn!(
+            "identify.chain_lines = \"auto\": the site has no line of every chain gauge and no \
+             bridge.section to model them; its chains are fitted with the 1-D triangles"
+        );
+        return Ok(Cow::Borrowed(site));
+    }
+    let lines = bwim_sim::BridgeModel::from_site(site)
+        .and_then(|bridge| bwim_sim::theoretical_lines(&bridge, site));
+    match lines {
+        Ok(lines) => {
+            let mut own = site.clone();
+            own.weigh.influence_lines = lines;
+            Ok(Cow::Owned(own))
+        }
+        Err(e) if auto => {
+            crate::log_warn!(
+                "identify.chain_lines = \"auto\": the bridge model's lines failed ({e}); the \
+                 chains are fitted with the 1-D triangles"
+            );
+            Ok(Cow::Borrowed(site))
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 #[cfg(test)]
@@ -80,6 +104,10 @@ mod tests {
         let mut no_lines = cal.clone();
         no_lines.identify.use_channel_influence_lines = false;
         assert!(matches!(identify_site(&no_lines).expect("off"), Cow::Borrowed(_)));
+        // Auto without a section to model: the site as it is.
+        let mut unknown = cal.clone();
+        unknown.bridge.section = None;
+        assert!(matches!(identify_site(&unknown).expect("auto"), Cow::Borrowed(_)));
         // Always the model's, even over complete lines of the site's own.
         let mut model = full.clone();
         model.identify.chain_lines = ChainLines::BridgeModel;
