@@ -13,7 +13,7 @@
 //! bounds fail if the influence-line path is lost.
 
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -36,32 +36,34 @@ fn flagged(v: &Value, prefix: &str) -> bool {
         .is_some_and(|f| f.iter().any(|f| f.as_str().is_some_and(|f| f.starts_with(prefix))))
 }
 
+/// Runs `cmd` to its end under the watchdog (killed and failed past it), returning its output
+/// (what `cmd` pipes).
+fn bounded(cmd: &mut Command, what: &str) -> Output {
+    let mut child = cmd.spawn().unwrap_or_else(|e| panic!("run {what}: {e}"));
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap_or_else(|e| panic!("wait for {what}: {e}")).is_some() {
+            break;
+        }
+        if start.elapsed() > WATCHDOG {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not finish within {WATCHDOG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    child.wait_with_output().unwrap_or_else(|e| panic!("output of {what}: {e}"))
+}
+
 /// Runs `bwim eval ARGS --json F` under the watchdog and returns F's JSON.
 fn eval_json(tag: &str, args: &[&str]) -> Value {
     let dir =
         TempDir(std::env::temp_dir().join(format!("bwim-test-eval-{tag}-{}", std::process::id())));
     std::fs::create_dir_all(&dir.0).expect("create temp dir");
     let json = dir.0.join("eval.json");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bwim"))
-        .arg("eval")
-        .args(args)
-        .arg("--json")
-        .arg(&json)
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .expect("run bwim eval");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait for bwim eval") {
-            break s;
-        }
-        if start.elapsed() > WATCHDOG {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("bwim eval did not finish within {WATCHDOG:?}");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let mut eval = Command::new(env!("CARGO_BIN_EXE_bwim"));
+    eval.arg("eval").args(args).arg("--json").arg(&json).stdout(Stdio::null());
+    let status = bounded(&mut eval, "bwim eval").status;
     assert!(status.success(), "bwim eval failed: {status}");
     serde_json::from_str(&std::fs::read_to_string(&json).expect("read eval.json"))
         .expect("eval.json is JSON")
@@ -362,13 +364,9 @@ fn a_stiffer_bridge_than_the_site_says_is_read_alike_and_weighed_light() {
     let dir = TempDir(
         std::env::temp_dir().join(format!("bwim-test-eval-stiff-site-{}", std::process::id())),
     );
-    let sim = Command::new(env!("CARGO_BIN_EXE_bwim"))
-        .args(["simulate", "--no-csv", "--out"])
-        .arg(&dir.0)
-        .stdout(std::process::Stdio::null())
-        .status()
-        .expect("run bwim simulate");
-    assert!(sim.success(), "bwim simulate failed");
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_bwim"));
+    sim.args(["simulate", "--no-csv", "--out"]).arg(&dir.0).stdout(Stdio::null());
+    assert!(bounded(&mut sim, "bwim simulate").status.success(), "bwim simulate failed");
     let site = std::fs::read_to_string(dir.0.join("site.toml")).expect("site.toml");
     let replace = |s: &str, a: &str, b: &str| -> String {
         assert!(s.contains(a), "site.toml has no {a:?}");
@@ -405,11 +403,13 @@ fn a_stiffer_bridge_than_the_site_says_is_read_alike_and_weighed_light() {
     let long = replace(&site, "spans_m = [20.0]", "spans_m = [22.0]");
     let long_path = dir.0.join("long.toml");
     std::fs::write(&long_path, long).expect("write long.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_bwim"))
+    let mut refused = Command::new(env!("CARGO_BIN_EXE_bwim"));
+    refused
         .args(["eval", "--quick", "--simulate-site"])
         .arg(&long_path)
-        .output()
-        .expect("run bwim eval");
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let out = bounded(&mut refused, "bwim eval --simulate-site (another span)");
     assert!(!out.status.success(), "another span was accepted");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--simulate-site") && err.contains("[22.0]"), "{err}");

@@ -230,19 +230,19 @@ pub fn theoretical_lines(
     // One static model for every line; at each station one wheel shape per ordinate serves all
     // channels (the lines differ only in the gauge they read).
     let sm = static_model(bridge, site, &settings)?;
+    let per_channel: Vec<(Signal, Option<String>)> = channels
+        .iter()
+        .map(|ch| Ok((signal(site, &[(ch.to_string(), 1.0)])?, Some(ch.to_string()))))
+        .collect::<Result<_, SimError>>()?;
     let mut lines = Vec::new();
     for lane in &site.lanes {
         let weigh: Vec<(String, f64)> =
             lane.weigh_channels.iter().cloned().zip(lane.weigh_weights()).collect();
-        let mut sets = vec![(signal(site, &weigh)?, None)];
-        lines.extend(lines_at(&sm, bridge, lane, &sets, None, &settings));
-        sets.clear();
-        for ch in &channels {
-            sets.push((signal(site, &[(ch.to_string(), 1.0)])?, Some(ch.to_string())));
-        }
+        let sum = [(signal(site, &weigh)?, None)];
+        lines.extend(lines_at(&sm, bridge, lane, &sum, None, &settings));
         let stations = settings.lateral_stations(lane.centre_y_m, site.bridge.width_m);
         for y in std::iter::once(None).chain(stations.into_iter().map(Some)) {
-            lines.extend(lines_at(&sm, bridge, lane, &sets, y, &settings));
+            lines.extend(lines_at(&sm, bridge, lane, &per_channel, y, &settings));
         }
     }
     Ok(lines)

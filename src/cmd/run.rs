@@ -905,10 +905,9 @@ fn print_summary(plan: &Plan, r: &Report, vehicles_table: bool) {
             "event", "veh", "lane", "y m", "km/h", "axles", "GVW kN"
         );
         for v in &s.records {
-            // The lateral position (m from the deck's left edge) where identification read
-            // one; 0 on the wire means none.
-            let y = v.quality.lateral_y_m;
-            let y = if y > 0.0 { format!("{y:.2}") } else { "-".to_string() };
+            // The lateral position (m from the deck's left edge) where identification read one.
+            let y = bwim_stages::convert::lateral_y_m(&v.quality)
+                .map_or_else(|| "-".to_string(), |y| format!("{y:.2}"));
             println!(
                 "{:>6} {:>3} {:>5} {:>6} {:>8.1} {:>6} {:>9.1}  {:#x}",
                 v.event_id,

@@ -12,20 +12,18 @@
 
 use std::borrow::Cow;
 
+use bwim_identify::chain::Chain;
 use bwim_site::{ChainLines, Site};
 
 use crate::process::PipelineError;
 
-/// Whether `site`'s lines hold a line of every chain gauge for a load at the centre of every
-/// lane (what identification needs to use lines at all).
+/// Whether `site`'s lines hold a usable line of every chain gauge for a load at the centre of
+/// every lane: the identifier's own test ([`Chain::gauge_lines`]) of whether it fits a chain
+/// with lines at all. A lane whose chain cannot be built counts as without (the identifier
+/// then refuses the site with the reason).
 pub fn has_chain_lines(site: &Site) -> bool {
-    site.lanes.iter().all(|lane| {
-        lane.vssb_channels.iter().all(|ch| {
-            site.weigh.influence_lines.iter().any(|il| {
-                il.lane == lane.id && il.channel.as_deref() == Some(ch) && il.lateral_y_m.is_none()
-            })
-        })
-    })
+    (0..site.lanes.len())
+        .all(|li| Chain::new(site, li).is_ok_and(|chain| chain.gauge_lines(site).is_some()))
 }
 
 /// The site identification is set up with: `site`, or (`bridge_model`, or `auto` without

@@ -163,9 +163,10 @@ pub fn vssb_speed_rms_rel(r: &AxlesRecord) -> f64 {
     if v > 0.0 { f64::from(r.quality.speed_spread_m_s) / v } else { 0.0 }
 }
 
-/// The vehicle's lateral position back from the wire quality (`None`: not estimated, 0).
-pub fn lateral_y_m(r: &AxlesRecord) -> Option<f64> {
-    (r.quality.lateral_y_m > 0.0).then(|| f64::from(r.quality.lateral_y_m))
+/// The vehicle's lateral position back from the wire quality of an axles or a vehicle record
+/// (`None`: not estimated, 0).
+pub fn lateral_y_m(q: &AxleQuality) -> Option<f64> {
+    (q.lateral_y_m > 0.0).then(|| f64::from(q.lateral_y_m))
 }
 
 /// Relative residual of the axle fit back from the wire quality.
@@ -269,7 +270,7 @@ pub fn record_from_wire(w: &WireVehicle) -> VehicleRecord {
             if v > 0.0 { f64::from(w.quality.speed_spread_m_s) / v } else { 0.0 }
         },
         fit_residual_rel: 1.0 - f64::from(w.quality.confidence),
-        lateral_y_m: (w.quality.lateral_y_m > 0.0).then(|| f64::from(w.quality.lateral_y_m)),
+        lateral_y_m: lateral_y_m(&w.quality),
         flags: names
             .iter()
             .filter(|(bit, _)| w.flags & bit != 0)
@@ -469,7 +470,7 @@ mod tests {
             cutoff_hz: 12.0,
             vssb_speed_rms_rel: vssb_speed_rms_rel(&a),
             fit_residual_rel: fit_residual_rel(&a),
-            lateral_y_m: lateral_y_m(&a),
+            lateral_y_m: lateral_y_m(&a.quality),
             flags: vec!["high_residual: rms 0.4".into()],
             class_code: 9,
             gap_end_s: None,

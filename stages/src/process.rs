@@ -452,7 +452,7 @@ impl WeighStep {
                     cutoff_hz: h.cutoff_hz,
                     vssb_speed_rms_rel: convert::vssb_speed_rms_rel(&a),
                     fit_residual_rel: convert::fit_residual_rel(&a),
-                    lateral_y_m: convert::lateral_y_m(&a),
+                    lateral_y_m: convert::lateral_y_m(&a.quality),
                     flags,
                     gap_end_s: None,
                 }
