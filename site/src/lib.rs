@@ -38,7 +38,9 @@ pub use identify::{ChainLines, FitSignal, IdentifySettings, SpeedMethod};
 pub use lane::{Direction, Lane};
 pub use load::{InfluenceLineFile, load, save};
 pub use raw_log::{MIN_SEGMENT_BYTES, RawLogSettings, RawLogSync};
-pub use weigh::{InfluenceLine, Interpolation, SignalMode, Unknowns, WeighSettings};
+pub use weigh::{
+    InfluenceLine, Interpolation, LateralStations, SignalMode, Unknowns, WeighSettings,
+};
 
 use serde::{Deserialize, Serialize};
 

@@ -18,7 +18,8 @@ use crate::{Site, SiteError};
 /// `lateral_y_m = None`: a load on the lane's centre line (the line weighing uses).
 /// `Some(y)`: a load at y m from the left kerb (a lateral station): identification models a
 /// vehicle off its lane's centre with the stations' lines of its chain's gauges
-/// (`identify.lateral_stations`); weighing ignores these lines.
+/// (`identify.lateral_stations`), and the stacked per-channel weighing solve with those of
+/// the weighing channels (`weigh.lateral_stations`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InfluenceLine {
@@ -54,6 +55,24 @@ pub enum SignalMode {
     Sum,
     /// Always the weighing channels separately; needs per-channel influence lines.
     Channels,
+}
+
+/// Which vehicles the stacked per-channel weighing solve models with the lines at their
+/// lateral position (`weigh.lateral_stations`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LateralStations {
+    /// None: every vehicle on its lane's centre lines.
+    Off,
+    /// The vehicles identification found between two lanes (flagged `lane_uncertain`) and
+    /// placed (default). A vehicle on its lane wanders less than the estimate errs when
+    /// another vehicle is on the bridge beside it (the estimate models the others on their
+    /// lanes' centres): `bwim eval`'s side-by-side trucks read 0.5–1.7 m off and weighed
+    /// worse with the lines of where they were read.
+    #[default]
+    Straddling,
+    /// Every vehicle with a lateral position.
+    All,
 }
 
 /// What the least squares solves for.
@@ -130,6 +149,17 @@ pub struct WeighSettings {
     /// them, the lightest true vehicle read 4 %; a 10 kN car beside a 44 t truck is 2.3 %).
     /// The weigh stage counts them (`echoes_dropped`).
     pub min_relative_gvw: f64,
+    /// Which vehicles the stacked per-channel solve models with their channels' lines at the
+    /// lateral position identification estimated (`lateral_y_m` of the record), interpolated
+    /// linearly between the two nearest lateral stations of the influence lines
+    /// (`lateral_y_m` of a line) when the lines hold stations on both sides of it (default
+    /// `straddling`; without stations, or a position outside them, the lane's centre lines).
+    /// A vehicle between two lanes loads the girders as where it drives, not as its lane's
+    /// centre: with the centre lines the per-channel fit lacks load on the far girder and
+    /// lets any other vehicle of the window (a phantom of noise in the other lane) carry
+    /// it. The lanes' weighing sums hardly depend on the lateral position and always use the
+    /// centre lines.
+    pub lateral_stations: LateralStations,
     /// Ordinate spacing of calibrated influence lines (m, default 0.1; rounded down so that
     /// the bridge length is a whole number of spacings).
     pub calibration_dx_m: f64,
@@ -164,6 +194,7 @@ impl Default for WeighSettings {
             theoretical_dx_m: 0.05,
             theoretical_fallback: true,
             min_relative_gvw: 0.01,
+            lateral_stations: LateralStations::Straddling,
             calibration_dx_m: 0.1,
             calibration_smoothness: 1e-4,
             calibration_pin_supports: true,

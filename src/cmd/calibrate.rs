@@ -133,6 +133,8 @@ fn crossing_interval(v: &TruthVehicle, length: f64, what: &str) -> Result<(f64, 
         t0_s: v.entry_time_s,
         axle_offsets_m: v.axle_offsets_m.clone(),
         groups: Vec::new(),
+        lateral_y_m: None,
+        straddling: false,
     };
     traj.validate(what)?;
     let last = v.axle_offsets_m.last().copied().unwrap_or(0.0);
@@ -264,6 +266,8 @@ fn crossings_of_run(
             t0_s: v.entry_time_s - t_start,
             axle_offsets_m: v.axle_offsets_m.clone(),
             groups: Vec::new(),
+            lateral_y_m: None,
+            straddling: false,
         };
         let vehicle = if args.identified_speed {
             let id = identified_vehicle(site, ev, v, &truth_vehicle, &what)?;

@@ -73,8 +73,10 @@ fn split(data: &[f64], channels: usize, len: usize) -> Vec<Vec<f64>> {
     (0..channels).map(|c| data[c * len..(c + 1) * len].to_vec()).collect()
 }
 
-/// The weighing stage's view of identified vehicles (as the pipeline passes them).
-pub fn weigh_axles(vehicles: &[VehicleAxles]) -> Vec<WeighAxles> {
+/// The weighing stage's view of identified vehicles (as the pipeline passes them): a vehicle
+/// is straddling when another lane's chain sees it at `cross_lane_ratio` or more of its own
+/// (`identify.cross_lane_ratio`, the identify stage's `lane_uncertain`).
+pub fn weigh_axles(vehicles: &[VehicleAxles], cross_lane_ratio: f64) -> Vec<WeighAxles> {
     vehicles
         .iter()
         .map(|v| WeighAxles {
@@ -83,7 +85,9 @@ pub fn weigh_axles(vehicles: &[VehicleAxles]) -> Vec<WeighAxles> {
             accel_mps2: v.accel_mps2,
             t0_s: v.t0_s,
             axle_offsets_m: v.offsets_m.clone(),
-            groups: Vec::new(),
+            groups: v.groups.clone(),
+            lateral_y_m: v.quality.lateral_y_m,
+            straddling: v.quality.cross_lane_ratio >= cross_lane_ratio,
         })
         .collect()
 }
@@ -149,7 +153,7 @@ impl EventAnalysis {
         let weights = match (&vehicles, &filtered) {
             (Ok(v), _) if v.is_empty() => Err("not attempted: no vehicle identified".into()),
             (Ok(v), Ok(f)) => {
-                let axles = weigh_axles(v);
+                let axles = weigh_axles(v, site.identify.cross_lane_ratio);
                 let result = Weigher::from_site(site)
                     .and_then(|w| {
                         let win = WeighWindow::new(&f.data, f.channels, f.fs)?;

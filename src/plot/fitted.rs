@@ -198,6 +198,8 @@ mod tests {
             t0_s: 0.5,
             axle_offsets_m: vec![0.0],
             groups: vec![],
+            lateral_y_m: None,
+            straddling: false,
         };
         let fs = 100.0;
         let n = ((0.5 + l / 10.0 + 0.5) * fs) as usize;

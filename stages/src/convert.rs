@@ -140,6 +140,8 @@ pub fn weigh_axles(r: &AxlesRecord, first_sample: u64, fs: f64) -> WeighAxles {
         t0_s: r.t0_s - first_sample as f64 / fs,
         axle_offsets_m: r.axle_offsets().to_vec(),
         groups: groups_of(r),
+        lateral_y_m: lateral_y_m(&r.quality),
+        straddling: r.flags & axle_flags::LANE_UNCERTAIN != 0,
     }
 }
 

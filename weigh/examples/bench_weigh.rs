@@ -54,6 +54,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t0_s: t0,
         axle_offsets_m: vec![0.0, 3.6, 4.9, 11.2, 12.5],
         groups: vec![vec![0], vec![1, 2], vec![3, 4]],
+        lateral_y_m: None,
+        straddling: false,
     };
     let weights = [55.0, 85.0, 80.0, 72.0, 68.0];
     let n = 2048;

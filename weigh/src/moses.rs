@@ -24,14 +24,21 @@
 //! position). Vehicles in several lanes at once → every weighing channel separately, stacked,
 //! when per-channel influence lines exist for every lane involved, so that the lateral
 //! distribution separates side-by-side vehicles that a single sum cannot (their columns are
-//! nearly collinear); otherwise the sums.
+//! nearly collinear); otherwise the sums. In the stacked solve a vehicle identification found
+//! between two lanes ([`VehicleAxles::straddling`], `weigh.lateral_stations`) is modelled with
+//! its channels' lines at its lateral position y, I(y) = (1 − f)·I(y_a) + f·I(y_b) between the
+//! two lateral stations y_a ≤ y ≤ y_b of the lines, f = (y − y_a)/(y_b − y_a); that solve is
+//! kept when its residual is below the centre lines' (same unknowns, another model), so a
+//! position estimate pulled off by another vehicle cannot make the weights worse fitted.
 //!
 //! Quality figures: residual RMS over all rows; reduced chi-square RSS/((n − p)·σ²) like
 //! SiWIM's, with σ² the noise variance of a fitted signal, estimated (pooled, about each
 //! signal's mean) from the quiet samples when no axle is on the bridge, or given; the 2-norm
 //! condition number of A (σ_max/σ_min of R). Flags mark doubtful solutions ([`WeighFlag`]).
 
-use bwim_site::{Direction, InfluenceLine, SignalMode, Site, Unknowns, WeighSettings};
+use bwim_site::{
+    Direction, InfluenceLine, LateralStations, SignalMode, Site, Unknowns, WeighSettings,
+};
 use nalgebra::{DMatrix, DVector};
 
 use crate::signal::{IlSet, Response, SignalDef};
@@ -186,6 +193,18 @@ const CHUNK_ROWS: usize = 1024;
 /// One unknown: (vehicle, [(axle, share of the unknown carried by that axle)]).
 type Unknown = (usize, Vec<(usize, f64)>);
 
+/// One least-squares solve of a window: every unknown's weight (0 where not `included`, the
+/// unknowns whose columns see a load), the solver's figures and the quiet samples (no axle on
+/// the bridge).
+struct Solved {
+    w_all: Vec<f64>,
+    included: Vec<usize>,
+    converged: bool,
+    condition_number: f64,
+    rss: f64,
+    quiet: Vec<usize>,
+}
+
 impl Weigher {
     /// A weigher with the given influence lines (e.g. those of the site and its
     /// influence-line file) and the site's `weigh` settings.
@@ -326,6 +345,34 @@ impl Weigher {
         let length = self.site.bridge.length_m();
         let lane_of: Vec<usize> =
             vehicles.iter().map(|v| lanes.iter().position(|&l| l == v.lane).unwrap_or(0)).collect();
+        // Each vehicle's response of each signal: its lane's (`by_lane`), or, per channel with
+        // `weigh.lateral_stations`, the lines at the vehicle's lateral position (`at_y`).
+        let by_lane: Vec<Vec<Response>> =
+            responses.iter().map(|r| lane_of.iter().map(|&l| r[l].clone()).collect()).collect();
+        let placed = |v: &VehicleAxles| match self.settings.lateral_stations {
+            LateralStations::Off => None,
+            LateralStations::Straddling => v.lateral_y_m.filter(|_| v.straddling),
+            LateralStations::All => v.lateral_y_m,
+        };
+        let at_y: Option<Vec<Vec<Response>>> = (used == SignalsUsed::Channels)
+            .then(|| {
+                signals
+                    .iter()
+                    .zip(&by_lane)
+                    .map(|(sig, centre)| {
+                        vehicles
+                            .iter()
+                            .zip(centre)
+                            .map(|(v, c)| {
+                                self.ils
+                                    .response_at(&self.site, sig, v.lane, placed(v))
+                                    .unwrap_or_else(|| c.clone())
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .filter(|r| *r != by_lane);
         let direction: Vec<Direction> = vehicles
             .iter()
             .map(|v| self.site.lane(v.lane).map(|l| l.direction).unwrap_or(Direction::Positive))
@@ -349,130 +396,148 @@ impl Weigher {
         let b: Vec<Vec<f64>> = signals.iter().map(|sig| sig.compute(window)).collect();
         let rows = signals.len() * n;
 
-        // Axle positions block by block of `CHUNK_ROWS` samples (a long event of many vehicles
-        // would hold samples × axles of them): axle i of vehicle j at row `first_axle[j] + i`
-        // of `x`, sample k0 + r in column r.
-        let first_axle: Vec<usize> = vehicles
-            .iter()
-            .scan(0, |acc, v| {
-                let f = *acc;
-                *acc += v.axles();
-                Some(f)
-            })
-            .collect();
-        let n_axles: usize = vehicles.iter().map(VehicleAxles::axles).sum();
-        let mut x = vec![0.0; n_axles * CHUNK_ROWS];
-        let positions = |x: &mut [f64], k0: usize, m: usize| {
-            for (j, v) in vehicles.iter().enumerate() {
-                for i in 0..v.axles() {
-                    let row = &mut x[(first_axle[j] + i) * CHUNK_ROWS..][..m];
-                    for (r, xv) in row.iter_mut().enumerate() {
-                        *xv = v.axle_x_m(i, (k0 + r) as f64 / fs, direction[j], length);
+        // One solve with the responses `responses[s][j]` of signal s to vehicle j.
+        let solve = |responses: &[Vec<Response>]| -> Result<Solved, WeighError> {
+            // Axle positions block by block of `CHUNK_ROWS` samples (a long event of many vehicles
+            // would hold samples × axles of them): axle i of vehicle j at row `first_axle[j] + i`
+            // of `x`, sample k0 + r in column r.
+            let first_axle: Vec<usize> = vehicles
+                .iter()
+                .scan(0, |acc, v| {
+                    let f = *acc;
+                    *acc += v.axles();
+                    Some(f)
+                })
+                .collect();
+            let n_axles: usize = vehicles.iter().map(VehicleAxles::axles).sum();
+            let mut x = vec![0.0; n_axles * CHUNK_ROWS];
+            let positions = |x: &mut [f64], k0: usize, m: usize| {
+                for (j, v) in vehicles.iter().enumerate() {
+                    for i in 0..v.axles() {
+                        let row = &mut x[(first_axle[j] + i) * CHUNK_ROWS..][..m];
+                        for (r, xv) in row.iter_mut().enumerate() {
+                            *xv = v.axle_x_m(i, (k0 + r) as f64 / fs, direction[j], length);
+                        }
                     }
                 }
-            }
-        };
-        // Entry (signal s, block row r) of the column of unknown u, from the block's positions.
-        let entry = |x: &[f64], s: usize, u: usize, r: usize| {
-            let (j, parts) = &unknowns[u];
-            let resp = &responses[s][lane_of[*j]];
-            parts
-                .iter()
-                .map(|&(i, share)| {
-                    share * self.ils.eval(resp, x[(first_axle[*j] + i) * CHUNK_ROWS + r])
-                })
-                .sum::<f64>()
-        };
-
-        // First pass: the quiet samples (no axle on the bridge: the noise estimate) and the
-        // columns that ever see a load (the others are left out: weight 0, flagged).
-        let mut quiet: Vec<usize> = Vec::new();
-        let mut seen = vec![false; unknowns.len()];
-        for k0 in (0..n).step_by(CHUNK_ROWS) {
-            let m = CHUNK_ROWS.min(n - k0);
-            positions(&mut x, k0, m);
-            quiet.extend(
-                (0..m)
-                    .filter(|&r| {
-                        (0..n_axles).all(|a| !(0.0..=length).contains(&x[a * CHUNK_ROWS + r]))
+            };
+            // Entry (signal s, block row r) of the column of unknown u, from the block's positions.
+            let entry = |x: &[f64], s: usize, u: usize, r: usize| {
+                let (j, parts) = &unknowns[u];
+                let resp = &responses[s][*j];
+                parts
+                    .iter()
+                    .map(|&(i, share)| {
+                        share * self.ils.eval(resp, x[(first_axle[*j] + i) * CHUNK_ROWS + r])
                     })
-                    .map(|r| k0 + r),
-            );
-            for (u, seen) in seen.iter_mut().enumerate().filter(|(_, s)| !**s) {
-                *seen = (0..signals.len()).any(|s| (0..m).any(|r| entry(&x, s, u, r) != 0.0));
-            }
-        }
-        let included: Vec<usize> = (0..unknowns.len()).filter(|&u| seen[u]).collect();
-        let mut w_all = vec![0.0; unknowns.len()];
-        let mut converged = true;
-        let mut condition_number = f64::INFINITY;
-        let p = included.len();
-        // ‖A w − b‖² = ‖R w − c‖² + tail, with A = Q R; without columns, ‖b‖².
-        let (mut r, mut c, mut tail) =
-            (DMatrix::<f64>::zeros(p, p), DVector::<f64>::zeros(p), 0.0f64);
-        if p == 0 {
-            tail = b.iter().flatten().map(|v| v * v).sum();
-        } else {
-            // Second pass: the tall system reduced block by block, [R; A_block] = Q' R', so
-            // only one block of rows of A is ever held, whatever the event's length.
-            let mut col_sq = 0.0;
+                    .sum::<f64>()
+            };
+
+            // First pass: the quiet samples (no axle on the bridge: the noise estimate) and the
+            // columns that ever see a load (the others are left out: weight 0, flagged).
+            let mut quiet: Vec<usize> = Vec::new();
+            let mut seen = vec![false; unknowns.len()];
             for k0 in (0..n).step_by(CHUNK_ROWS) {
                 let m = CHUNK_ROWS.min(n - k0);
                 positions(&mut x, k0, m);
-                for (s, y) in b.iter().enumerate() {
-                    let mut stacked = DMatrix::<f64>::zeros(p + m, p);
-                    stacked.rows_mut(0, p).copy_from(&r);
-                    for (col, &u) in included.iter().enumerate() {
-                        for row in 0..m {
-                            stacked[(p + row, col)] = entry(&x, s, u, row);
-                        }
-                    }
-                    col_sq += stacked.rows(p, m).norm_squared();
-                    let mut rhs = DVector::<f64>::zeros(p + m);
-                    rhs.rows_mut(0, p).copy_from(&c);
-                    rhs.rows_mut(p, m).copy_from_slice(&y[k0..k0 + m]);
-                    let qr = stacked.qr();
-                    qr.q_tr_mul(&mut rhs);
-                    r = qr.r();
-                    c = rhs.rows(0, p).into_owned();
-                    tail += rhs.rows(p, m).norm_squared();
+                quiet.extend(
+                    (0..m)
+                        .filter(|&r| {
+                            (0..n_axles).all(|a| !(0.0..=length).contains(&x[a * CHUNK_ROWS + r]))
+                        })
+                        .map(|r| k0 + r),
+                );
+                for (u, seen) in seen.iter_mut().enumerate().filter(|(_, s)| !**s) {
+                    *seen = (0..signals.len()).any(|s| (0..m).any(|r| entry(&x, s, u, r) != 0.0));
                 }
             }
-            let sv = r.singular_values();
-            let (smax, smin) =
-                sv.iter().fold((0.0f64, f64::INFINITY), |(a, b), &s| (a.max(s), b.min(s)));
-            condition_number = if smin > 0.0 { smax / smin } else { f64::INFINITY };
-            let prior: DVector<f64> = DVector::from_iterator(
-                p,
-                included.iter().map(|&u| {
-                    let (j, axles) = &unknowns[u];
-                    // The prior of an unknown is the sum of its axles' priors.
-                    priors.map_or(0.0, |pr| axles.iter().map(|&(i, _)| pr[*j][i]).sum::<f64>())
-                }),
-            );
-            let lambda = self.settings.tikhonov * col_sq / p as f64;
-            let (m_sys, rhs) = if lambda > 0.0 {
-                let sq = lambda.sqrt();
-                let mut m = DMatrix::<f64>::zeros(2 * p, p);
-                m.rows_mut(0, p).copy_from(&r);
-                for i in 0..p {
-                    m[(p + i, i)] = sq;
-                }
-                let mut v = DVector::<f64>::zeros(2 * p);
-                v.rows_mut(0, p).copy_from(&c);
-                v.rows_mut(p, p).copy_from(&(prior * sq));
-                (m, v)
+            let included: Vec<usize> = (0..unknowns.len()).filter(|&u| seen[u]).collect();
+            let mut w_all = vec![0.0; unknowns.len()];
+            let mut converged = true;
+            let mut condition_number = f64::INFINITY;
+            let p = included.len();
+            // ‖A w − b‖² = ‖R w − c‖² + tail, with A = Q R; without columns, ‖b‖².
+            let (mut r, mut c, mut tail) =
+                (DMatrix::<f64>::zeros(p, p), DVector::<f64>::zeros(p), 0.0f64);
+            if p == 0 {
+                tail = b.iter().flatten().map(|v| v * v).sum();
             } else {
-                (r.clone(), c.clone())
-            };
-            let sol = nnls(&m_sys, &rhs, None)?;
-            converged = sol.converged;
-            for (k, &u) in included.iter().enumerate() {
-                w_all[u] = sol.x[k];
+                // Second pass: the tall system reduced block by block, [R; A_block] = Q' R', so
+                // only one block of rows of A is ever held, whatever the event's length.
+                let mut col_sq = 0.0;
+                for k0 in (0..n).step_by(CHUNK_ROWS) {
+                    let m = CHUNK_ROWS.min(n - k0);
+                    positions(&mut x, k0, m);
+                    for (s, y) in b.iter().enumerate() {
+                        let mut stacked = DMatrix::<f64>::zeros(p + m, p);
+                        stacked.rows_mut(0, p).copy_from(&r);
+                        for (col, &u) in included.iter().enumerate() {
+                            for row in 0..m {
+                                stacked[(p + row, col)] = entry(&x, s, u, row);
+                            }
+                        }
+                        col_sq += stacked.rows(p, m).norm_squared();
+                        let mut rhs = DVector::<f64>::zeros(p + m);
+                        rhs.rows_mut(0, p).copy_from(&c);
+                        rhs.rows_mut(p, m).copy_from_slice(&y[k0..k0 + m]);
+                        let qr = stacked.qr();
+                        qr.q_tr_mul(&mut rhs);
+                        r = qr.r();
+                        c = rhs.rows(0, p).into_owned();
+                        tail += rhs.rows(p, m).norm_squared();
+                    }
+                }
+                let sv = r.singular_values();
+                let (smax, smin) =
+                    sv.iter().fold((0.0f64, f64::INFINITY), |(a, b), &s| (a.max(s), b.min(s)));
+                condition_number = if smin > 0.0 { smax / smin } else { f64::INFINITY };
+                let prior: DVector<f64> = DVector::from_iterator(
+                    p,
+                    included.iter().map(|&u| {
+                        let (j, axles) = &unknowns[u];
+                        // The prior of an unknown is the sum of its axles' priors.
+                        priors.map_or(0.0, |pr| axles.iter().map(|&(i, _)| pr[*j][i]).sum::<f64>())
+                    }),
+                );
+                let lambda = self.settings.tikhonov * col_sq / p as f64;
+                let (m_sys, rhs) = if lambda > 0.0 {
+                    let sq = lambda.sqrt();
+                    let mut m = DMatrix::<f64>::zeros(2 * p, p);
+                    m.rows_mut(0, p).copy_from(&r);
+                    for i in 0..p {
+                        m[(p + i, i)] = sq;
+                    }
+                    let mut v = DVector::<f64>::zeros(2 * p);
+                    v.rows_mut(0, p).copy_from(&c);
+                    v.rows_mut(p, p).copy_from(&(prior * sq));
+                    (m, v)
+                } else {
+                    (r.clone(), c.clone())
+                };
+                let sol = nnls(&m_sys, &rhs, None)?;
+                converged = sol.converged;
+                for (k, &u) in included.iter().enumerate() {
+                    w_all[u] = sol.x[k];
+                }
             }
-        }
-        let w_in = DVector::from_iterator(p, included.iter().map(|&u| w_all[u]));
-        let rss = if p == 0 { tail } else { (&r * &w_in - &c).norm_squared() + tail };
+            let w_in = DVector::from_iterator(p, included.iter().map(|&u| w_all[u]));
+            let rss = if p == 0 { tail } else { (&r * &w_in - &c).norm_squared() + tail };
+            Ok(Solved { w_all, included, converged, condition_number, rss, quiet })
+        };
+        // The lines at the vehicles' lateral positions stand against the centre lines on the
+        // residual (the same unknowns, another model): an estimate of the position pulled
+        // off by another vehicle of the window misfits the girders' shares, and the centre
+        // lines then win.
+        let centre = solve(&by_lane)?;
+        let (responses, solved) = match at_y {
+            Some(at) => {
+                let lateral = solve(&at)?;
+                if lateral.rss < centre.rss { (at, lateral) } else { (by_lane, centre) }
+            }
+            None => (by_lane, centre),
+        };
+        let Solved { w_all, included, converged, condition_number, rss, quiet } = solved;
+        let p = included.len();
         let rms = (rss / rows as f64).sqrt();
 
         // Noise from the quiet samples.
@@ -534,7 +599,7 @@ impl Weigher {
             }
             // Crossing of the lane's response range.
             let (lo, hi) = responses.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |acc, r| {
-                let (s, e) = self.ils.support(&r[lane_of[j]]);
+                let (s, e) = self.ils.support(&r[j]);
                 (acc.0.min(s), acc.1.max(e))
             });
             for (i, off) in v.axle_offsets_m.iter().enumerate() {

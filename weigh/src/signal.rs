@@ -130,8 +130,13 @@ impl SignalDef {
 /// The influence lines of a site, prepared for evaluation.
 #[derive(Debug, Clone)]
 pub(crate) struct IlSet {
-    /// (lane, channel index or None for the lane's sum, table).
+    /// (lane, channel index or None for the lane's sum, table): the lanes' centre lines
+    /// (the first `centre_lines`), then the per-channel lines at lateral stations.
     lines: Vec<(u32, Option<usize>, IlTable)>,
+    centre_lines: usize,
+    /// (lane, channel index, y, index into `lines`) of every per-channel line at a lateral
+    /// station, sorted by lane, channel and y.
+    stations: Vec<(u32, usize, f64, usize)>,
 }
 
 /// A signal's response to a load in one lane: Σ coef·line.
@@ -145,24 +150,25 @@ impl IlSet {
     ) -> Result<Self, WeighError> {
         let length = site.bridge.length_m();
         let mut out: Vec<(u32, Option<usize>, IlTable)> = Vec::new();
-        // Lines at lateral stations (`lateral_y_m`) are identification's: weighing uses the
-        // lanes' centre lines.
-        for (i, il) in lines.iter().enumerate().filter(|(_, il)| il.lateral_y_m.is_none()) {
+        let channel_of = |i: usize, il: &InfluenceLine| match &il.channel {
+            None => Ok(None),
+            Some(name) => site.channel_index(name).map(Some).ok_or_else(|| {
+                WeighError::input(
+                    format!("influence_line[{i}].channel"),
+                    format!("no channel {name:?}"),
+                )
+            }),
+        };
+        for (i, il) in lines.iter().enumerate() {
             if site.lane(il.lane).is_none() {
                 return Err(WeighError::input(
                     format!("influence_line[{i}].lane"),
                     format!("no lane {}", il.lane),
                 ));
             }
-            let ch = match &il.channel {
-                None => None,
-                Some(name) => Some(site.channel_index(name).ok_or_else(|| {
-                    WeighError::input(
-                        format!("influence_line[{i}].channel"),
-                        format!("no channel {name:?}"),
-                    )
-                })?),
-            };
+        }
+        for (i, il) in lines.iter().enumerate().filter(|(_, il)| il.lateral_y_m.is_none()) {
+            let ch = channel_of(i, il)?;
             if out.iter().any(|(l, c, _)| *l == il.lane && *c == ch) {
                 return Err(WeighError::input(
                     format!("influence_line[{i}]"),
@@ -171,11 +177,84 @@ impl IlSet {
             }
             out.push((il.lane, ch, IlTable::new(il, interpolation, length)?));
         }
-        Ok(IlSet { lines: out })
+        let centre_lines = out.len();
+        // Stations of a weighing sum (`channel = None`) are not used: the sums hardly depend
+        // on the lateral position.
+        let mut stations: Vec<(u32, usize, f64, usize)> = Vec::new();
+        for (i, il) in lines.iter().enumerate() {
+            let (Some(y), Some(ch)) = (il.lateral_y_m, channel_of(i, il)?) else { continue };
+            if !y.is_finite() {
+                return Err(WeighError::input(
+                    format!("influence_line[{i}].lateral_y_m"),
+                    format!("must be finite, got {y}"),
+                ));
+            }
+            if stations.iter().any(|&(l, c, sy, _)| l == il.lane && c == ch && sy == y) {
+                return Err(WeighError::input(
+                    format!("influence_line[{i}]"),
+                    format!(
+                        "a second line for lane {} and channel {:?} at y = {y} m",
+                        il.lane, il.channel
+                    ),
+                ));
+            }
+            stations.push((il.lane, ch, y, out.len()));
+            out.push((il.lane, Some(ch), IlTable::new(il, interpolation, length)?));
+        }
+        stations.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
+        Ok(IlSet { lines: out, centre_lines, stations })
     }
 
+    /// The centre line of `lane` and channel `ch` (`None`: the lane's weighing sum).
     fn find(&self, lane: u32, ch: Option<usize>) -> Option<usize> {
-        self.lines.iter().position(|(l, c, _)| *l == lane && *c == ch)
+        self.lines[..self.centre_lines].iter().position(|(l, c, _)| *l == lane && *c == ch)
+    }
+
+    /// Channel `ch`'s response to a load in `lane` at `y` m from the left kerb: the two
+    /// lateral stations around y, weighted linearly (one station when y is on it); `None`
+    /// when the lines hold no station on one side of y.
+    fn at_station(&self, lane: u32, ch: usize, y: f64) -> Option<Response> {
+        let of: Vec<&(u32, usize, f64, usize)> =
+            self.stations.iter().filter(|s| s.0 == lane && s.1 == ch).collect();
+        let k = of.iter().position(|s| s.2 >= y)?;
+        if of[k].2 == y {
+            return Some(vec![(of[k].3, 1.0)]);
+        }
+        let lo = of.get(k.checked_sub(1)?)?;
+        let hi = of[k];
+        let f = (y - lo.2) / (hi.2 - lo.2);
+        Some(vec![(lo.3, 1.0 - f), (hi.3, f)])
+    }
+
+    /// How `signal` responds to a load in `lane` at `y` m from the left kerb: a per-channel
+    /// signal of channels with lateral stations around y reads the stations' lines
+    /// ([`IlSet::at_station`]); any other signal, or `y = None`, its lane's centre line
+    /// ([`IlSet::response`]).
+    pub fn response_at(
+        &self,
+        site: &Site,
+        signal: &SignalDef,
+        lane: u32,
+        y: Option<f64>,
+    ) -> Option<Response> {
+        let centre = self.response(site, signal, lane);
+        let Some(y) = y else { return centre };
+        let is_sum = SignalDef::lane_sum(site, lane).is_ok_and(|s| s.same_terms(signal))
+            && self.find(lane, None).is_some();
+        if is_sum {
+            return centre;
+        }
+        let stations: Option<Vec<Response>> =
+            signal.terms.iter().map(|&(c, _)| self.at_station(lane, c, y)).collect();
+        let Some(stations) = stations else { return centre };
+        Some(
+            signal
+                .terms
+                .iter()
+                .zip(stations)
+                .flat_map(|(&(_, w), r)| r.into_iter().map(move |(i, f)| (i, w * f)))
+                .collect(),
+        )
     }
 
     /// How `signal` responds to a load in `lane`, if the lines say.

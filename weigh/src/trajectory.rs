@@ -26,6 +26,15 @@ pub struct VehicleAxles {
     /// Axle groups (indices into the axles), a partition of the axles in order; empty = each
     /// axle its own group.
     pub groups: Vec<Vec<usize>>,
+    /// Where the vehicle drives across the deck (m from the left kerb, the identification's
+    /// estimate); `None`: on its lane's centre. When the per-channel influence lines hold
+    /// lateral stations, the stacked per-channel solve models the vehicle with the lines
+    /// interpolated to this position (`weigh.lateral_stations`).
+    pub lateral_y_m: Option<f64>,
+    /// Identification found the vehicle between two lanes (its record's `lane_uncertain`):
+    /// with `weigh.lateral_stations = "straddling"` only such vehicles are modelled at
+    /// `lateral_y_m`.
+    pub straddling: bool,
 }
 
 impl VehicleAxles {
@@ -63,6 +72,14 @@ impl VehicleAxles {
                     "must partition the axles 0..n in order, without empty groups",
                 ));
             }
+        }
+        if let Some(y) = self.lateral_y_m
+            && !y.is_finite()
+        {
+            return Err(WeighError::input(
+                format!("{what}.lateral_y_m"),
+                format!("must be finite, got {y}"),
+            ));
         }
         Ok(())
     }
@@ -130,6 +147,8 @@ mod tests {
             t0_s: 1.0,
             axle_offsets_m: vec![0.0, 4.0],
             groups: vec![],
+            lateral_y_m: None,
+            straddling: false,
         }
     }
 

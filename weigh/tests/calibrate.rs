@@ -28,6 +28,8 @@ fn runs_data(
                 t0_s: t0,
                 axle_offsets_m: offsets,
                 groups: vec![],
+                lateral_y_m: None,
+                straddling: false,
             };
             let data = window(site, ils, &[(v.clone(), loads.clone())], N);
             (v, loads, data)

@@ -155,6 +155,91 @@ fn side_by_side_trucks_are_separated_by_the_channels() {
     assert!(ec < 0.01 && es > 3.0 * ec, "{ec} {es}");
 }
 
+/// Per-channel lines of `lane` for a load at `y` m from the left kerb: the lanes' shares
+/// interpolated linearly in y between the lane centres (2.2 and 6.3 m), so that the lines of
+/// any y are the linear interpolation of any two stations around it.
+fn lines_at_y(
+    s: &bwim_site::Site,
+    lane: u32,
+    y: f64,
+    station: bool,
+) -> Vec<bwim_site::InfluenceLine> {
+    let f = (y - 2.2) / (6.3 - 2.2);
+    let sum = bwim_weigh::theoretical_influence_line(s, lane).unwrap();
+    (1..=4)
+        .map(|g| {
+            let mut il = sum.clone();
+            il.channel = Some(format!("G{g}_x10"));
+            let share = (1.0 - f) * common::share(1, g) + f * common::share(2, g);
+            il.microstrain_per_kn.iter_mut().for_each(|v| *v *= share);
+            il.lateral_y_m = station.then_some(y);
+            il
+        })
+        .collect()
+}
+
+#[test]
+fn a_vehicle_between_the_lanes_is_weighed_with_the_lines_of_where_it_drives() {
+    let s = site();
+    // A truck of lane 1 on the roadway's centre (4.05 m, between the stations 3.7 and 4.2 m)
+    // beside one on lane 2's centre: the window is made with the lines of where each drives.
+    let y = 4.05;
+    let mut a = truck(1, 0.5, 20.0);
+    a.lateral_y_m = Some(y);
+    a.straddling = true;
+    let mut b = truck(2, 0.9, 20.0);
+    b.axle_offsets_m = vec![0.0, 3.4, 4.7, 10.6, 11.9];
+    let wb = vec![48.0, 70.0, 66.0, 90.0, 88.0];
+    let mut truth = lines_at_y(&s, 1, y, false);
+    truth.extend(lines(&s, true).into_iter().filter(|l| l.lane == 2));
+    let data = window(&s, &truth, &[(a.clone(), WEIGHTS.to_vec()), (b.clone(), wb.clone())], N);
+    let win = Window::new(&data, 10, FS).unwrap();
+    // The weigher's lines: the centre lines of both lanes and lane 1's stations.
+    let mut ils = lines(&s, true);
+    for st in [2.2, 2.7, 3.2, 3.7, 4.2, 4.7] {
+        ils.extend(lines_at_y(&s, 1, st, true));
+    }
+    let weigh = |site: &bwim_site::Site, a: &VehicleAxles| {
+        Weigher::new(site, &ils).unwrap().weigh(&win, &[a.clone(), b.clone()], None).unwrap()
+    };
+    let r = weigh(&s, &a);
+    assert_eq!(r[0].signals, SignalsUsed::Channels);
+    for (x, w) in r[0].axle_weights_kn.iter().zip(WEIGHTS) {
+        assert!(rel(*x, w) < 1e-9, "{x} vs {w}");
+    }
+    for (x, w) in r[1].axle_weights_kn.iter().zip(&wb) {
+        assert!(rel(*x, *w) < 1e-9, "{x} vs {w}");
+    }
+    assert!(r[0].residual_rms_microstrain < 1e-9, "{}", r[0].residual_rms_microstrain);
+    // With the lane's centre lines (the setting off, no position, or a position beyond the
+    // stations) the fit misses the load on the far girders and the other truck takes part.
+    let gvw = |r: &[bwim_weigh::WeighResult]| {
+        (rel(r[0].gvw_kn, WEIGHTS.iter().sum()), rel(r[1].gvw_kn, wb.iter().sum()))
+    };
+    let mut off = s.clone();
+    off.weigh.lateral_stations = bwim_site::LateralStations::Off;
+    let centre = weigh(&off, &a);
+    println!("relative GVW errors with the centre lines: {:?}", gvw(&centre));
+    assert!(gvw(&centre).0 > 0.01 || gvw(&centre).1 > 0.01, "{:?}", gvw(&centre));
+    assert!(centre[0].residual_rms_microstrain > 0.1, "{}", centre[0].residual_rms_microstrain);
+    for y in [None, Some(1.0), Some(5.0)] {
+        let r = weigh(&s, &VehicleAxles { lateral_y_m: y, ..a.clone() });
+        assert_eq!(r[0].axle_weights_kn, centre[0].axle_weights_kn, "{y:?}");
+    }
+    // `straddling` (the default) models only the vehicles identification found between two
+    // lanes; `all` every vehicle with a position.
+    let on_lane = VehicleAxles { straddling: false, ..a.clone() };
+    assert_eq!(weigh(&s, &on_lane)[0].axle_weights_kn, centre[0].axle_weights_kn);
+    let mut all = s.clone();
+    all.weigh.lateral_stations = bwim_site::LateralStations::All;
+    assert_eq!(weigh(&all, &on_lane)[0].axle_weights_kn, r[0].axle_weights_kn);
+    // A station given twice is refused, naming the line.
+    let mut twice = ils.clone();
+    twice.push(ils.last().unwrap().clone());
+    let e = Weigher::new(&s, &twice).unwrap_err().to_string();
+    assert!(e.contains("y = 4.7 m"), "{e}");
+}
+
 #[test]
 fn without_per_channel_lines_two_lanes_fall_back_to_the_sum() {
     let s = site();

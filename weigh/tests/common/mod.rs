@@ -77,6 +77,8 @@ pub fn truck(lane: u32, t0: f64, speed: f64) -> VehicleAxles {
         t0_s: t0,
         axle_offsets_m: vec![0.0, 3.6, 4.9, 11.2, 12.5],
         groups: vec![vec![0], vec![1, 2], vec![3, 4]],
+        lateral_y_m: None,
+        straddling: false,
     }
 }
 
