@@ -414,3 +414,51 @@ fn a_stiffer_bridge_than_the_site_says_is_read_alike_and_weighed_light() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--simulate-site") && err.contains("[22.0]"), "{err}");
 }
+
+/// `--records` writes every record of every case, and its records are those the JSON scores.
+/// The case is session 23's: the 5-axle truck on the roadway's centre at 15 m/s (smooth road,
+/// seed 1) under 10 % noise, where a one-axle phantom of noise in lane 2 took 50 kN of the
+/// truck in the per-channel weighing (GVW −39.7 %) until the straddling truck was weighed with
+/// the lines of where it drives (`weigh.lateral_stations`): now +0.2 %, the phantom weighed at
+/// 0 and dropped. The noise draw depends on the level's index, so all three levels are run.
+#[test]
+fn eval_records_are_the_scored_records_and_a_straddling_truck_is_weighed_where_it_drives() {
+    let dir = TempDir(
+        std::env::temp_dir().join(format!("bwim-test-eval-records-{}", std::process::id())),
+    );
+    std::fs::create_dir_all(&dir.0).expect("create temp dir");
+    let (json, records) = (dir.0.join("eval.json"), dir.0.join("records.jsonl"));
+    let mut args = single_trucks("5-axle", "15", "smooth", "roadway-centre", "1");
+    args[9] = "0,5,10";
+    let mut eval = Command::new(env!("CARGO_BIN_EXE_bwim"));
+    eval.arg("eval").args(args).arg("--json").arg(&json).arg("--records").arg(&records);
+    let status = bounded(eval.stdout(Stdio::null()), "bwim eval --records").status;
+    assert!(status.success(), "bwim eval failed: {status}");
+    let j: Value = serde_json::from_str(&std::fs::read_to_string(&json).expect("read json"))
+        .expect("eval.json is JSON");
+    let lines: Vec<Value> = std::fs::read_to_string(&records)
+        .expect("read records")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a record line is JSON"))
+        .collect();
+    let cases = j["case_results"].as_array().expect("case_results");
+    assert_eq!(cases.len(), 3);
+    for c in cases {
+        let noise = c["noise_pct"].as_f64().expect("noise");
+        let mine: Vec<&Value> =
+            lines.iter().filter(|l| l["noise_pct"].as_f64() == Some(noise)).collect();
+        let vehicles = c["vehicles"].as_array().expect("vehicles");
+        let phantoms = c["phantoms"].as_u64().expect("phantoms") as usize;
+        assert_eq!(mine.len(), vehicles.len() + phantoms, "noise {noise}: {mine:?}");
+        assert!(mine.iter().all(|l| l["scenario"]["kind"] == "single"));
+        let v = &vehicles[0];
+        let gvw = v["gvw_kn"].as_f64().expect("weighed");
+        assert!(
+            mine.iter().any(|l| l["record"]["gvw_kn"].as_f64() == Some(gvw)),
+            "noise {noise}: no record weighs {gvw} kN"
+        );
+        let e = v["gvw_err_pct"].as_f64().expect("gvw error");
+        assert!(e.abs() < 2.0, "noise {noise}: GVW {e:+.2} %");
+        assert_eq!(phantoms, 0, "noise {noise}: {:?}", c["phantom_records"]);
+    }
+}

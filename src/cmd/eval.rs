@@ -26,6 +26,11 @@ pub struct Args {
     /// Write the summary and every case as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Write every vehicle record of every case to this file, one JSON object per line:
+    /// `{"scenario": …, "noise_pct": …, "record": …}` (the record as `bwim run --records` writes
+    /// it), in matrix order: what each case was read as, phantoms included.
+    #[arg(long)]
+    pub records: Option<PathBuf>,
     /// Evaluate on this site's bridge model instead of the built-in bridge.
     #[arg(long)]
     pub site: Option<PathBuf>,
@@ -137,9 +142,31 @@ pub fn run_cmd(args: &Args) -> Result<()> {
         let text = serde_json::to_string_pretty(&report::json(&r)).context("serialising")?;
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
     }
+    if let Some(path) = &args.records {
+        write_records(path, &r.cases).with_context(|| format!("writing {}", path.display()))?;
+    }
     if !r.failures.is_empty() {
         bail!("{} scenario(s) failed to run", r.failures.len());
     }
+    Ok(())
+}
+
+/// Writes every record of `cases` as JSON lines (`--records`).
+fn write_records(path: &std::path::Path, cases: &[bwim::eval::score::CaseResult]) -> Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    for c in cases {
+        for rec in &c.records {
+            let line = serde_json::json!({
+                "scenario": c.scenario,
+                "noise_pct": c.noise_pct,
+                "record": rec,
+            });
+            serde_json::to_writer(&mut out, &line)?;
+            out.write_all(b"\n")?;
+        }
+    }
+    out.flush()?;
     Ok(())
 }
 

@@ -151,6 +151,9 @@ pub struct CaseResult {
     pub phantom_records: Vec<PhantomScore>,
     /// Events that gave no record, with the reason.
     pub errors: Vec<String>,
+    /// Every record the pipeline wrote for the case (`bwim eval --records`; not in `--json`).
+    #[serde(skip)]
+    pub records: Vec<VehicleRecord>,
 }
 
 /// A record that matched no true vehicle, as read.
@@ -196,6 +199,7 @@ impl CaseResult {
                 })
                 .collect(),
             errors,
+            records: Vec::new(),
         }
     }
 }
@@ -322,7 +326,9 @@ pub fn run_scenario(
         let errors = outcomes.iter().filter_map(|o| o.error.clone()).collect();
         let records: Vec<VehicleRecord> = outcomes.into_iter().flat_map(|o| o.records).collect();
         let scores = score(&run.truth.vehicles, &records, classes.as_ref(), &lane_centres);
-        out.push(CaseResult::scored(scenario.clone(), noise_pct, scores, errors));
+        let mut case = CaseResult::scored(scenario.clone(), noise_pct, scores, errors);
+        case.records = records;
+        out.push(case);
     }
     Ok(out)
 }
@@ -524,6 +530,7 @@ mod tests {
             phantoms_unflagged: 0,
             phantom_records: Vec::new(),
             errors: Vec::new(),
+            records: Vec::new(),
         }]);
         assert!((sum.lane_ok_pct - 200.0 / 3.0).abs() < 1e-9, "{}", sum.lane_ok_pct);
         assert_eq!(sum.lane_straddling, 0);
@@ -553,6 +560,7 @@ mod tests {
             phantoms_unflagged: 0,
             phantom_records: Vec::new(),
             errors: Vec::new(),
+            records: Vec::new(),
         }]);
         assert_eq!((sum.lane_straddling, sum.straddle_flagged_pct), (1, 100.0));
         assert!(!straddles(3.9, &centres) && straddles(4.4, &centres) && !straddles(4.25, &[2.2]));
