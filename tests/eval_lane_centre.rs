@@ -462,3 +462,31 @@ fn eval_records_are_the_scored_records_and_a_straddling_truck_is_weighed_where_i
         assert_eq!(phantoms, 0, "noise {noise}: {:?}", c["phantom_records"]);
     }
 }
+
+/// Session 23: the 3-axle truck on the roadway's centre (20 m/s, smooth road, seed 4 of 4) under
+/// 10 % noise was read as two records, one per lane, both straddling; weighed together each
+/// was half the truck (the one matched −89.5 %, a 2-axle phantom beside it). Joined as one
+/// vehicle (`identify.join_straddling_speed_ratio`): three axles, GVW +1.1 %, no phantom.
+/// The noise draw depends on the level's index, so all three levels are run.
+#[test]
+fn a_straddling_truck_read_on_both_chains_is_one_vehicle() {
+    let mut args = single_trucks("3-axle", "20", "smooth", "roadway-centre", "4");
+    args[9] = "0,5,10";
+    let j = eval_json("straddling-join", &args);
+    let cases: Vec<&Value> = j["case_results"]
+        .as_array()
+        .expect("case_results")
+        .iter()
+        .filter(|c| c["scenario"]["seed"] == 4)
+        .collect();
+    assert_eq!(cases.len(), 3);
+    for c in cases {
+        let noise = c["noise_pct"].as_f64().expect("noise");
+        let v = &c["vehicles"][0];
+        assert_eq!(v["axle_count"], 3, "noise {noise}: {v}");
+        let e = v["gvw_err_pct"].as_f64().expect("weighed");
+        assert!(e.abs() < 3.0, "noise {noise}: GVW {e:+.2} %");
+        assert_eq!(c["phantoms"], 0, "noise {noise}: {}", c["phantom_records"]);
+        assert!(flagged(v, "lane_uncertain"), "noise {noise}: straddling, flagged: {v}");
+    }
+}

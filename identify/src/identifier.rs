@@ -829,10 +829,14 @@ impl Identifier {
             min_vehicle_axles: s.min_vehicle_axles,
             cross_lane_ratio: s.cross_lane_ratio,
             near_m: 0.5 * self.min_base(),
+            join_speed_ratio: (s.join_straddling_speed_ratio > 0.0)
+                .then_some(s.join_straddling_speed_ratio),
+            join_max_gap_m: s.max_axle_spacing_m,
         };
         let s_ref = |lane: u32| {
             self.chains.iter().find(|c| c.chain.lane == lane).map_or(0.0, |c| c.chain.s_ref())
         };
+        let out = echo::join_straddling(out, &test, s_ref);
         echo::sort_out(out, &test, s_ref)
     }
 

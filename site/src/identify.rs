@@ -256,6 +256,13 @@ pub struct IdentifySettings {
     /// unclassified).
     /// 1 = keep every one as it is.
     pub min_vehicle_axles: usize,
+    /// Two records of different lanes that are one vehicle between the lanes read on both
+    /// chains are joined (`bwim_identify::echo::join_straddling`): both straddling
+    /// (`cross_lane_ratio` at least the setting's), overlapping along the road, their speeds
+    /// at most this fraction apart (default 0.15; 0: never joined). Under 5–10 % noise the
+    /// lane decision split a 3-axle truck on the roadway's centre into one record per lane in
+    /// 33 of the whole matrix's 3,600 single-truck cases, each weighing −35 … −92 %.
+    pub join_straddling_speed_ratio: f64,
     /// Stations x (m) where a transverse member (diaphragm, cross-beam) joins the girders. It
     /// passes a concentrated force between girders there, whatever the axle's position: a kink
     /// of the girder's moment at that x, which an isolated strain reads as the response to a
@@ -367,6 +374,7 @@ impl Default for IdentifySettings {
             outer_axle_step_m: 1.0,
             group_max_spacing_m: None,
             cross_lane_ratio: 0.7,
+            join_straddling_speed_ratio: 0.15,
             shared_axle_min_ratio: 0.25,
             min_vehicle_axles: 2,
             transfer_force_x_m: None,
@@ -455,6 +463,7 @@ impl IdentifySettings {
             ("detect_restack_speed_ratio", self.detect_restack_speed_ratio),
             ("min_relative_axle_load", self.min_relative_axle_load),
             ("cross_lane_ratio", self.cross_lane_ratio),
+            ("join_straddling_speed_ratio", self.join_straddling_speed_ratio),
             ("shared_axle_min_ratio", self.shared_axle_min_ratio),
             ("group_axle_min_load_ratio", self.group_axle_min_load_ratio),
         ];
