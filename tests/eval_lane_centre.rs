@@ -490,3 +490,22 @@ fn a_straddling_truck_read_on_both_chains_is_one_vehicle() {
         assert!(flagged(v, "lane_uncertain"), "noise {noise}: straddling, flagged: {v}");
     }
 }
+
+/// Session 23: the 2-axle truck at 15 m/s in lane 1 on the good road (seed 2 of 2, no noise)
+/// was read with a third axle 2.8 m behind its rear one (its bounce), which the weighing held
+/// at 0 kN: a record of three axles no class matched. The unloaded last axle is removed
+/// (`weigh.drop_unloaded_last_axles`): two axles, FHWA class 5, and the record says so.
+#[test]
+fn an_axle_the_weighing_holds_at_zero_behind_the_truck_is_no_axle() {
+    let j = eval_json("unloaded-tail", &single_trucks("2-axle", "15", "good", "lane1-centre", "2"));
+    let c = j["case_results"]
+        .as_array()
+        .expect("case_results")
+        .iter()
+        .find(|c| c["scenario"]["seed"] == 2)
+        .expect("seed 2");
+    let v = &c["vehicles"][0];
+    assert_eq!((v["axle_count"].as_u64(), v["class_code"].as_u64()), (Some(2), Some(5)), "{v}");
+    assert!(flagged(v, "unloaded_axles_dropped"), "{v}");
+    assert_eq!(c["phantoms"], 0, "{}", c["phantom_records"]);
+}

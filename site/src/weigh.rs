@@ -149,6 +149,15 @@ pub struct WeighSettings {
     /// them, the lightest true vehicle read 4 %; a 10 kN car beside a 44 t truck is 2.3 %).
     /// The weigh stage counts them (`echoes_dropped`).
     pub min_relative_gvw: f64,
+    /// A vehicle's last axles that the weighing holds at 0 kN (the non-negativity bound: the
+    /// least squares wanted a negative load there) are no axles of it and are removed from
+    /// its record, whole groups only, never below two axles (default true; the weights stay
+    /// as they are: a column at its zero bound does not change the solution). A vehicle rests
+    /// on its rear axles; what identification read there was the bounce of the axle before,
+    /// or noise (`bwim eval`, whole matrix: 65 of 80 records with such an axle had too many
+    /// axles; the 2-axle truck's wheel-hop phantoms 2–3 m behind it on rough roads). The
+    /// record says so (`unloaded_axles_dropped`).
+    pub drop_unloaded_last_axles: bool,
     /// Which vehicles the stacked per-channel solve models with their channels' lines at the
     /// lateral position identification estimated (`lateral_y_m` of the record), interpolated
     /// linearly between the two nearest lateral stations of the influence lines
@@ -194,6 +203,7 @@ impl Default for WeighSettings {
             theoretical_dx_m: 0.05,
             theoretical_fallback: true,
             min_relative_gvw: 0.01,
+            drop_unloaded_last_axles: true,
             lateral_stations: LateralStations::Straddling,
             calibration_dx_m: 0.1,
             calibration_smoothness: 1e-4,

@@ -182,6 +182,8 @@ pub struct WeighStep {
     split_min_part_groups: usize,
     /// `weigh.min_relative_gvw`.
     min_relative_gvw: f64,
+    /// `weigh.drop_unloaded_last_axles`.
+    drop_unloaded_last_axles: bool,
 }
 
 /// What [`WeighStep::weigh`] made of one event.
@@ -210,6 +212,7 @@ impl WeighStep {
             split_min_gap_m: site.classify.split_min_gap_m,
             split_min_part_groups: site.classify.split_min_part_groups,
             min_relative_gvw: site.weigh.min_relative_gvw,
+            drop_unloaded_last_axles: site.weigh.drop_unloaded_last_axles,
         })
     }
 
@@ -245,6 +248,45 @@ impl WeighStep {
         axles.retain(|a| dropped.iter().all(|(d, _)| d.vehicle_index != a.vehicle_index));
         let (vehicles, weights) = kept.into_iter().unzip();
         (vehicles, weights, dropped.len() as u64)
+    }
+
+    /// The vehicles without their last axles that the weighing held at 0 kN
+    /// (`weigh.drop_unloaded_last_axles`, [`unloaded_tail`]), replaced in `axles` too, and
+    /// how many axles each lost.
+    fn drop_unloaded_tails(
+        &self,
+        axles: &mut [AxlesRecord],
+        vehicles: Vec<AxlesRecord>,
+        weights: Vec<WeighResult>,
+    ) -> (Vec<AxlesRecord>, Vec<WeighResult>, Vec<usize>) {
+        let mut out = (Vec::new(), Vec::new(), Vec::new());
+        for (a, w) in vehicles.into_iter().zip(weights) {
+            let n = (a.axle_count as usize).min(MAX_AXLES);
+            let cut = if self.drop_unloaded_last_axles { unloaded_tail(&a, &w) } else { None };
+            let kept = cut.and_then(|k| {
+                let [first, _] = split::split_axles(&a, k, a.vehicle_index)?;
+                let [w1, _] = split::split_weights(&w, k);
+                Some((first, w1))
+            });
+            match kept {
+                Some((first, w1)) => {
+                    if let Some(slot) =
+                        axles.iter_mut().find(|x| x.vehicle_index == a.vehicle_index)
+                    {
+                        *slot = first;
+                    }
+                    out.2.push(n - first.axle_count as usize);
+                    out.0.push(first);
+                    out.1.push(w1);
+                }
+                None => {
+                    out.0.push(a);
+                    out.1.push(w);
+                    out.2.push(0);
+                }
+            }
+        }
+        out
     }
 
     /// Splits the vehicles that are two read as one ([`crate::split`]): each vehicle with its
@@ -324,6 +366,7 @@ impl WeighStep {
         }
         let h = &event.header;
         let fs = h.sample_rate_hz;
+        let mut unloaded: Vec<(u32, usize)> = Vec::new();
         let weighed = (|| -> Result<Vec<WeighResult>, String> {
             let kept = event.filtered.as_ref().map_err(Clone::clone)?;
             // The whole window again, for the weigher's channel indices: the weighed channels
@@ -356,6 +399,10 @@ impl WeighStep {
         let (parts, echoes, failure) = match weighed {
             Ok(weights) => {
                 let (vehicles, weights, echoes) = self.drop_echoes(axles, vehicles, weights);
+                let (vehicles, weights, lost) = self.drop_unloaded_tails(axles, vehicles, weights);
+                for (a, &k) in vehicles.iter().zip(&lost).filter(|(_, k)| **k > 0) {
+                    unloaded.push((a.vehicle_index, k));
+                }
                 (self.split(axles, vehicles, weights), echoes, None)
             }
             Err(e) => {
@@ -378,6 +425,12 @@ impl WeighStep {
                     ));
                 }
                 flags.extend(w.flags.iter().map(flag_text));
+                if let Some(&(_, k)) = unloaded.iter().find(|(i, _)| *i == a.vehicle_index) {
+                    flags.push(format!(
+                        "{UNLOADED_AXLES_DROPPED}: {k} last axle(s) weighed 0 kN, read as no axles \
+                         of this vehicle and removed"
+                    ));
+                }
                 if let Some(Cut { axles, spacing_m }) = cut {
                     flags.push(format!(
                         "split: read as one vehicle of {axles} axles that no class matches by its \
@@ -464,6 +517,28 @@ impl WeighStep {
 
 /// First word of the flag of a vehicle whose weighing failed ([`WeighStep::weigh`]).
 pub const WEIGH_FAILED: &str = "weigh_failed";
+
+/// Flag-text prefix of a record whose last axles were weighed 0 kN and removed
+/// (`weigh.drop_unloaded_last_axles`).
+pub const UNLOADED_AXLES_DROPPED: &str = "unloaded_axles_dropped";
+
+/// Where to cut the axles of `a` that `w` holds at 0 kN at its end: the first axle of the
+/// trailing run of axles at the bound, moved on to the end of the group it falls in (only
+/// whole groups go), or `None` when no such axle, or when fewer than two axles would remain.
+pub fn unloaded_tail(a: &AxlesRecord, w: &WeighResult) -> Option<usize> {
+    let n = (a.axle_count as usize).min(MAX_AXLES).min(w.axle_weights_kn.len());
+    let at_bound =
+        |i: usize| w.flags.iter().any(|f| matches!(f, WeighFlag::AtBound { axle } if *axle == i));
+    let mut k = n;
+    while k > 0 && at_bound(k - 1) {
+        k -= 1;
+    }
+    // Not inside a group: the cut moves back to the group's end.
+    while k > 0 && k < n && a.axle_groups[k] == a.axle_groups[k - 1] {
+        k += 1;
+    }
+    (k >= 2 && k < n).then_some(k)
+}
 
 /// The weighing of a vehicle that could not be weighed: every weight NaN, no flags.
 fn unweighed(a: &AxlesRecord) -> WeighResult {
@@ -554,5 +629,57 @@ pub fn flag_text(f: &WeighFlag) -> String {
             reduced_chi2.map_or("n/a".to_string(), |c| format!("{c:.2}"))
         ),
         other => format!("weigh: {other:?}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bwim_weigh::SignalsUsed;
+
+    /// A record of `groups.len()` axles 2 m apart in groups `groups`.
+    fn axles(groups: &[u8]) -> AxlesRecord {
+        let mut a = AxlesRecord {
+            speed_m_s: 20.0,
+            axle_count: groups.len() as u32,
+            group_count: u32::from(groups.last().copied().unwrap_or(0)) + 1,
+            ..AxlesRecord::default()
+        };
+        for (i, g) in groups.iter().enumerate() {
+            a.axle_offsets_m[i] = 2.0 * i as f64;
+            a.axle_groups[i] = *g;
+        }
+        a
+    }
+
+    /// Weights of `n` axles, those of `zero` at the bound.
+    fn weights(n: usize, zero: &[usize]) -> WeighResult {
+        WeighResult {
+            lane: 1,
+            axle_weights_kn: (0..n).map(|i| if zero.contains(&i) { 0.0 } else { 50.0 }).collect(),
+            group_weights_kn: vec![],
+            gvw_kn: 0.0,
+            residual_rms_microstrain: 0.1,
+            reduced_chi2: None,
+            noise_std_microstrain: None,
+            condition_number: 5.0,
+            signals: SignalsUsed::Sum,
+            flags: zero.iter().map(|&axle| WeighFlag::AtBound { axle }).collect(),
+        }
+    }
+
+    #[test]
+    fn only_whole_trailing_groups_at_zero_load_are_cut_and_two_axles_stay() {
+        let single = axles(&[0, 1, 2]);
+        assert_eq!(unloaded_tail(&single, &weights(3, &[2])), Some(2));
+        assert_eq!(unloaded_tail(&single, &weights(3, &[1])), None, "not at the end");
+        assert_eq!(unloaded_tail(&single, &weights(3, &[])), None);
+        assert_eq!(unloaded_tail(&single, &weights(3, &[1, 2])), None, "one axle would stay");
+        assert_eq!(unloaded_tail(&axles(&[0, 1]), &weights(2, &[1])), None);
+        let tridem = axles(&[0, 1, 2, 2, 2]);
+        assert_eq!(unloaded_tail(&tridem, &weights(5, &[2, 3, 4])), Some(2), "the whole group");
+        assert_eq!(unloaded_tail(&tridem, &weights(5, &[4])), None, "never inside a group");
+        let four = axles(&[0, 1, 2, 3]);
+        assert_eq!(unloaded_tail(&four, &weights(4, &[2, 3])), Some(2));
     }
 }
