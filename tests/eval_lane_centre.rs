@@ -57,16 +57,35 @@ fn bounded(cmd: &mut Command, what: &str) -> Output {
 
 /// Runs `bwim eval ARGS --json F` under the watchdog and returns F's JSON.
 fn eval_json(tag: &str, args: &[&str]) -> Value {
+    eval_outputs(tag, args, false).0
+}
+
+/// Runs `bwim eval ARGS --json F` (and, with `records`, `--records R`) under the watchdog and
+/// returns F's JSON and R's lines.
+fn eval_outputs(tag: &str, args: &[&str], records: bool) -> (Value, Vec<Value>) {
     let dir =
         TempDir(std::env::temp_dir().join(format!("bwim-test-eval-{tag}-{}", std::process::id())));
     std::fs::create_dir_all(&dir.0).expect("create temp dir");
-    let json = dir.0.join("eval.json");
+    let (json, lines) = (dir.0.join("eval.json"), dir.0.join("records.jsonl"));
     let mut eval = Command::new(env!("CARGO_BIN_EXE_bwim"));
     eval.arg("eval").args(args).arg("--json").arg(&json).stdout(Stdio::null());
+    if records {
+        eval.arg("--records").arg(&lines);
+    }
     let status = bounded(&mut eval, "bwim eval").status;
     assert!(status.success(), "bwim eval failed: {status}");
-    serde_json::from_str(&std::fs::read_to_string(&json).expect("read eval.json"))
-        .expect("eval.json is JSON")
+    let report = serde_json::from_str(&std::fs::read_to_string(&json).expect("read eval.json"))
+        .expect("eval.json is JSON");
+    let records = if records {
+        std::fs::read_to_string(&lines)
+            .expect("read records")
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("a record line is JSON"))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (report, records)
 }
 
 /// The arguments of single trucks `trucks` at `speed` m/s on `road` at `loadings`, no noise,
@@ -78,6 +97,19 @@ fn single_trucks<'a>(
     loadings: &'a str,
     seeds: &'a str,
 ) -> [&'a str; 15] {
+    single_trucks_at(trucks, speed, road, loadings, seeds, "0")
+}
+
+/// [`single_trucks`] at the noise levels `noise` (%, comma-separated). A level's noise draw
+/// depends on its index in the list: to read a case of the full matrix, give all of 0,5,10.
+fn single_trucks_at<'a>(
+    trucks: &'a str,
+    speed: &'a str,
+    road: &'a str,
+    loadings: &'a str,
+    seeds: &'a str,
+    noise: &'a str,
+) -> [&'a str; 15] {
     [
         "--trucks",
         trucks,
@@ -88,7 +120,7 @@ fn single_trucks<'a>(
         "--loadings",
         loadings,
         "--noise",
-        "0",
+        noise,
         "--no-two-trucks",
         "--no-accel",
         "--no-following",
@@ -423,24 +455,8 @@ fn a_stiffer_bridge_than_the_site_says_is_read_alike_and_weighed_light() {
 /// 0 and dropped. The noise draw depends on the level's index, so all three levels are run.
 #[test]
 fn eval_records_are_the_scored_records_and_a_straddling_truck_is_weighed_where_it_drives() {
-    let dir = TempDir(
-        std::env::temp_dir().join(format!("bwim-test-eval-records-{}", std::process::id())),
-    );
-    std::fs::create_dir_all(&dir.0).expect("create temp dir");
-    let (json, records) = (dir.0.join("eval.json"), dir.0.join("records.jsonl"));
-    let mut args = single_trucks("5-axle", "15", "smooth", "roadway-centre", "1");
-    args[9] = "0,5,10";
-    let mut eval = Command::new(env!("CARGO_BIN_EXE_bwim"));
-    eval.arg("eval").args(args).arg("--json").arg(&json).arg("--records").arg(&records);
-    let status = bounded(eval.stdout(Stdio::null()), "bwim eval --records").status;
-    assert!(status.success(), "bwim eval failed: {status}");
-    let j: Value = serde_json::from_str(&std::fs::read_to_string(&json).expect("read json"))
-        .expect("eval.json is JSON");
-    let lines: Vec<Value> = std::fs::read_to_string(&records)
-        .expect("read records")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("a record line is JSON"))
-        .collect();
+    let args = single_trucks_at("5-axle", "15", "smooth", "roadway-centre", "1", "0,5,10");
+    let (j, lines) = eval_outputs("records", &args, true);
     let cases = j["case_results"].as_array().expect("case_results");
     assert_eq!(cases.len(), 3);
     for c in cases {
@@ -470,8 +486,7 @@ fn eval_records_are_the_scored_records_and_a_straddling_truck_is_weighed_where_i
 /// The noise draw depends on the level's index, so all three levels are run.
 #[test]
 fn a_straddling_truck_read_on_both_chains_is_one_vehicle() {
-    let mut args = single_trucks("3-axle", "20", "smooth", "roadway-centre", "4");
-    args[9] = "0,5,10";
+    let args = single_trucks_at("3-axle", "20", "smooth", "roadway-centre", "4", "0,5,10");
     let j = eval_json("straddling-join", &args);
     let cases: Vec<&Value> = j["case_results"]
         .as_array()

@@ -105,22 +105,23 @@ pub fn join_straddling(
                 let (b0, b1) = (tau[j][0] + shift, tau[j][tau[j].len() - 1] + shift);
                 let gap = (b0 - a1).max(a0 - b1).max(0.0) * va.max(vb);
                 if gap <= test.join_max_gap_m {
-                    pair = Some((i, j));
+                    pair = Some((i, j, shift));
                     break 'find;
                 }
             }
         }
-        let Some((i, j)) = pair else { return out };
-        let other = out.remove(j);
-        let i = if j < i { i - 1 } else { i };
-        let shift = (s_ref(out[i].lane) - s_ref(other.lane)) / other.speed_mps;
-        let own: Vec<f64> =
-            (0..out[i].amplitudes.len()).map(|p| passage(&out[i], p, s_ref(out[i].lane))).collect();
-        let added: Vec<(f64, usize)> = (0..other.amplitudes.len())
-            .map(|q| (passage(&other, q, s_ref(other.lane)) + shift, q))
-            .filter(|(t, _)| own.iter().all(|o| (o - t).abs() * out[i].speed_mps > test.near_m))
+        let Some((i, j, shift)) = pair else { return out };
+        let v = out[i].speed_mps;
+        let added: Vec<(f64, usize)> = tau[j]
+            .iter()
+            .map(|t| t + shift)
+            .enumerate()
+            .filter(|(_, t)| tau[i].iter().all(|o| (o - t).abs() * v > test.near_m))
+            .map(|(q, t)| (t, q))
             .collect();
-        merge_positions(&mut out[i], &own, &other, &added);
+        let other = out.remove(j);
+        let keep = if j < i { i - 1 } else { i };
+        merge_positions(&mut out[keep], &tau[i], &other, &added);
     }
 }
 

@@ -250,43 +250,30 @@ impl WeighStep {
         (vehicles, weights, dropped.len() as u64)
     }
 
-    /// The vehicles without their last axles that the weighing held at 0 kN
-    /// (`weigh.drop_unloaded_last_axles`, [`unloaded_tail`]), replaced in `axles` too, and
-    /// how many axles each lost.
+    /// Cuts from each vehicle (and its copy in `axles`) its last axles that the weighing held
+    /// at 0 kN (`weigh.drop_unloaded_last_axles`, [`unloaded_tail`]); returns the vehicle
+    /// index and the axles removed of each vehicle cut.
     fn drop_unloaded_tails(
         &self,
         axles: &mut [AxlesRecord],
-        vehicles: Vec<AxlesRecord>,
-        weights: Vec<WeighResult>,
-    ) -> (Vec<AxlesRecord>, Vec<WeighResult>, Vec<usize>) {
-        let mut out = (Vec::new(), Vec::new(), Vec::new());
-        for (a, w) in vehicles.into_iter().zip(weights) {
-            let n = (a.axle_count as usize).min(MAX_AXLES);
-            let cut = if self.drop_unloaded_last_axles { unloaded_tail(&a, &w) } else { None };
-            let kept = cut.and_then(|k| {
-                let [first, _] = split::split_axles(&a, k, a.vehicle_index)?;
-                let [w1, _] = split::split_weights(&w, k);
-                Some((first, w1))
-            });
-            match kept {
-                Some((first, w1)) => {
-                    if let Some(slot) =
-                        axles.iter_mut().find(|x| x.vehicle_index == a.vehicle_index)
-                    {
-                        *slot = first;
-                    }
-                    out.2.push(n - first.axle_count as usize);
-                    out.0.push(first);
-                    out.1.push(w1);
-                }
-                None => {
-                    out.0.push(a);
-                    out.1.push(w);
-                    out.2.push(0);
-                }
+        vehicles: &mut [AxlesRecord],
+        weights: &mut [WeighResult],
+    ) -> Vec<(u32, usize)> {
+        let mut cut = Vec::new();
+        if !self.drop_unloaded_last_axles {
+            return cut;
+        }
+        for (a, w) in vehicles.iter_mut().zip(weights.iter_mut()) {
+            let Some(k) = unloaded_tail(a, w) else { continue };
+            cut.push((a.vehicle_index, a.axle_count as usize - k));
+            *a = split::first_axles(a, k);
+            let [kept, _] = split::split_weights(w, k);
+            *w = kept;
+            if let Some(slot) = axles.iter_mut().find(|x| x.vehicle_index == a.vehicle_index) {
+                *slot = *a;
             }
         }
-        out
+        cut
     }
 
     /// Splits the vehicles that are two read as one ([`crate::split`]): each vehicle with its
@@ -398,11 +385,9 @@ impl WeighStep {
         // weights (NaN), flagged with the reason.
         let (parts, echoes, failure) = match weighed {
             Ok(weights) => {
-                let (vehicles, weights, echoes) = self.drop_echoes(axles, vehicles, weights);
-                let (vehicles, weights, lost) = self.drop_unloaded_tails(axles, vehicles, weights);
-                for (a, &k) in vehicles.iter().zip(&lost).filter(|(_, k)| **k > 0) {
-                    unloaded.push((a.vehicle_index, k));
-                }
+                let (mut vehicles, mut weights, echoes) =
+                    self.drop_echoes(axles, vehicles, weights);
+                unloaded = self.drop_unloaded_tails(axles, &mut vehicles, &mut weights);
                 (self.split(axles, vehicles, weights), echoes, None)
             }
             Err(e) => {
@@ -533,7 +518,7 @@ pub fn unloaded_tail(a: &AxlesRecord, w: &WeighResult) -> Option<usize> {
     while k > 0 && at_bound(k - 1) {
         k -= 1;
     }
-    // Not inside a group: the cut moves back to the group's end.
+    // Never inside a group: the cut moves on to the group's end.
     while k > 0 && k < n && a.axle_groups[k] == a.axle_groups[k - 1] {
         k += 1;
     }

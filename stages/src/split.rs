@@ -85,17 +85,9 @@ pub fn split_axles(a: &AxlesRecord, k: usize, index: u32) -> Option<[AxlesRecord
     // The weigher's own trajectory of the first axle (window time as the record's).
     let path = crate::convert::weigh_axles(a, 0, 1.0);
     let tau = path.time_at_m(d)? - path.t0_s;
-    let mut first = *a;
-    let mut second = *a;
-    first.axle_count = k as u32;
-    first.group_count = u32::from(a.axle_groups[k - 1]) + 1;
+    let mut first = first_axles(a, k);
     first.flags &= !axle_flags::LAST_OF_EVENT;
-    first.unresolved_mask = a.unresolved_mask & ((1u32 << k) - 1);
-    for i in k..MAX_AXLES {
-        first.axle_offsets_m[i] = 0.0;
-        first.axle_times_s[i] = 0.0;
-        first.axle_groups[i] = 0;
-    }
+    let mut second = *a;
     let m = n - k;
     second.vehicle_index = index;
     second.axle_count = m as u32;
@@ -114,6 +106,22 @@ pub fn split_axles(a: &AxlesRecord, k: usize, index: u32) -> Option<[AxlesRecord
         second.axle_groups[i] = a.axle_groups[k + i].saturating_sub(g0);
     }
     Some([first, second])
+}
+
+/// `a`'s first `k` axles (1 ≤ `k` ≤ its axle count): the record as it is, without the axles
+/// from `k` on (their offsets, times and groups zeroed, the group count and unresolved mask
+/// cut to the first `k`).
+pub fn first_axles(a: &AxlesRecord, k: usize) -> AxlesRecord {
+    let mut first = *a;
+    first.axle_count = k as u32;
+    first.group_count = u32::from(a.axle_groups[k - 1]) + 1;
+    first.unresolved_mask = a.unresolved_mask & ((1u32 << k) - 1);
+    for i in k..MAX_AXLES {
+        first.axle_offsets_m[i] = 0.0;
+        first.axle_times_s[i] = 0.0;
+        first.axle_groups[i] = 0;
+    }
+    first
 }
 
 /// `w` cut before axle `k`: each part keeps its axles' weights and the flags of its axles

@@ -205,6 +205,18 @@ struct Solved {
     quiet: Vec<usize>,
 }
 
+/// Signal `s`'s response to vehicle `j`: at the vehicle's lateral position where `at` places
+/// it, else its lane's (`by_lane[s][lane_of[j]]`).
+fn response_of<'a>(
+    by_lane: &'a [Vec<Response>],
+    lane_of: &[usize],
+    at: Option<&'a [Vec<Option<Response>>]>,
+    s: usize,
+    j: usize,
+) -> &'a Response {
+    at.and_then(|a| a[s][j].as_ref()).unwrap_or(&by_lane[s][lane_of[j]])
+}
+
 impl Weigher {
     /// A weigher with the given influence lines (e.g. those of the site and its
     /// influence-line file) and the site's `weigh` settings.
@@ -345,34 +357,27 @@ impl Weigher {
         let length = self.site.bridge.length_m();
         let lane_of: Vec<usize> =
             vehicles.iter().map(|v| lanes.iter().position(|&l| l == v.lane).unwrap_or(0)).collect();
-        // Each vehicle's response of each signal: its lane's (`by_lane`), or, per channel with
-        // `weigh.lateral_stations`, the lines at the vehicle's lateral position (`at_y`).
-        let by_lane: Vec<Vec<Response>> =
-            responses.iter().map(|r| lane_of.iter().map(|&l| r[l].clone()).collect()).collect();
+        // Each vehicle's response of each signal: its lane's, or, per channel with
+        // `weigh.lateral_stations`, the lines at the vehicle's lateral position where the
+        // stations reach it (`at_y[s][j]`; `None` when no vehicle is placed).
         let placed = |v: &VehicleAxles| match self.settings.lateral_stations {
             LateralStations::Off => None,
             LateralStations::Straddling => v.lateral_y_m.filter(|_| v.straddling),
             LateralStations::All => v.lateral_y_m,
         };
-        let at_y: Option<Vec<Vec<Response>>> = (used == SignalsUsed::Channels)
+        let at_y: Option<Vec<Vec<Option<Response>>>> = (used == SignalsUsed::Channels)
             .then(|| {
                 signals
                     .iter()
-                    .zip(&by_lane)
-                    .map(|(sig, centre)| {
+                    .map(|sig| {
                         vehicles
                             .iter()
-                            .zip(centre)
-                            .map(|(v, c)| {
-                                self.ils
-                                    .response_at(&self.site, sig, v.lane, placed(v))
-                                    .unwrap_or_else(|| c.clone())
-                            })
+                            .map(|v| placed(v).and_then(|y| self.ils.response_at(sig, v.lane, y)))
                             .collect()
                     })
                     .collect()
             })
-            .filter(|r| *r != by_lane);
+            .filter(|r: &Vec<Vec<Option<Response>>>| r.iter().flatten().any(Option::is_some));
         let direction: Vec<Direction> = vehicles
             .iter()
             .map(|v| self.site.lane(v.lane).map(|l| l.direction).unwrap_or(Direction::Positive))
@@ -396,20 +401,20 @@ impl Weigher {
         let b: Vec<Vec<f64>> = signals.iter().map(|sig| sig.compute(window)).collect();
         let rows = signals.len() * n;
 
-        // One solve with the responses `responses[s][j]` of signal s to vehicle j.
-        let solve = |responses: &[Vec<Response>]| -> Result<Solved, WeighError> {
-            // Axle positions block by block of `CHUNK_ROWS` samples (a long event of many vehicles
-            // would hold samples × axles of them): axle i of vehicle j at row `first_axle[j] + i`
-            // of `x`, sample k0 + r in column r.
-            let first_axle: Vec<usize> = vehicles
-                .iter()
-                .scan(0, |acc, v| {
-                    let f = *acc;
-                    *acc += v.axles();
-                    Some(f)
-                })
-                .collect();
-            let n_axles: usize = vehicles.iter().map(VehicleAxles::axles).sum();
+        // Axle positions block by block of `CHUNK_ROWS` samples (a long event of many vehicles
+        // would hold samples × axles of them): axle i of vehicle j at row `first_axle[j] + i`
+        // of `x`, sample k0 + r in column r.
+        let first_axle: Vec<usize> = vehicles
+            .iter()
+            .scan(0, |acc, v| {
+                let f = *acc;
+                *acc += v.axles();
+                Some(f)
+            })
+            .collect();
+        let n_axles: usize = vehicles.iter().map(VehicleAxles::axles).sum();
+        // One solve with the responses [`response_of`] `at` the vehicles' positions or not.
+        let solve = |at: Option<&[Vec<Option<Response>>]>| -> Result<Solved, WeighError> {
             let mut x = vec![0.0; n_axles * CHUNK_ROWS];
             let positions = |x: &mut [f64], k0: usize, m: usize| {
                 for (j, v) in vehicles.iter().enumerate() {
@@ -424,7 +429,7 @@ impl Weigher {
             // Entry (signal s, block row r) of the column of unknown u, from the block's positions.
             let entry = |x: &[f64], s: usize, u: usize, r: usize| {
                 let (j, parts) = &unknowns[u];
-                let resp = &responses[s][*j];
+                let resp = response_of(&responses, &lane_of, at, s, *j);
                 parts
                     .iter()
                     .map(|&(i, share)| {
@@ -528,13 +533,13 @@ impl Weigher {
         // residual (the same unknowns, another model): an estimate of the position pulled
         // off by another vehicle of the window misfits the girders' shares, and the centre
         // lines then win.
-        let centre = solve(&by_lane)?;
-        let (responses, solved) = match at_y {
+        let centre = solve(None)?;
+        let (at, solved) = match at_y.as_deref() {
             Some(at) => {
-                let lateral = solve(&at)?;
-                if lateral.rss < centre.rss { (at, lateral) } else { (by_lane, centre) }
+                let lateral = solve(Some(at))?;
+                if lateral.rss < centre.rss { (Some(at), lateral) } else { (None, centre) }
             }
-            None => (by_lane, centre),
+            None => (None, centre),
         };
         let Solved { w_all, included, converged, condition_number, rss, quiet } = solved;
         let p = included.len();
@@ -598,9 +603,9 @@ impl Weigher {
                 }
             }
             // Crossing of the lane's response range.
-            let (lo, hi) = responses.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |acc, r| {
-                let (s, e) = self.ils.support(&r[j]);
-                (acc.0.min(s), acc.1.max(e))
+            let (lo, hi) = (0..signals.len()).fold((f64::INFINITY, f64::NEG_INFINITY), |acc, s| {
+                let (a, e) = self.ils.support(response_of(&responses, &lane_of, at, s, j));
+                (acc.0.min(a), acc.1.max(e))
             });
             for (i, off) in v.axle_offsets_m.iter().enumerate() {
                 let (s_in, s_out) = match direction[j] {

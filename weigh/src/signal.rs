@@ -182,7 +182,8 @@ impl IlSet {
         // on the lateral position.
         let mut stations: Vec<(u32, usize, f64, usize)> = Vec::new();
         for (i, il) in lines.iter().enumerate() {
-            let (Some(y), Some(ch)) = (il.lateral_y_m, channel_of(i, il)?) else { continue };
+            let Some(y) = il.lateral_y_m else { continue };
+            let Some(ch) = channel_of(i, il)? else { continue };
             if !y.is_finite() {
                 return Err(WeighError::input(
                     format!("influence_line[{i}].lateral_y_m"),
@@ -214,47 +215,30 @@ impl IlSet {
     /// lateral stations around y, weighted linearly (one station when y is on it); `None`
     /// when the lines hold no station on one side of y.
     fn at_station(&self, lane: u32, ch: usize, y: f64) -> Option<Response> {
-        let of: Vec<&(u32, usize, f64, usize)> =
-            self.stations.iter().filter(|s| s.0 == lane && s.1 == ch).collect();
-        let k = of.iter().position(|s| s.2 >= y)?;
-        if of[k].2 == y {
-            return Some(vec![(of[k].3, 1.0)]);
+        // The stations are sorted by lane, channel and y: this channel's are one run.
+        let from = self.stations.partition_point(|s| (s.0, s.1) < (lane, ch));
+        let to = self.stations.partition_point(|s| (s.0, s.1) <= (lane, ch));
+        let of = &self.stations[from..to];
+        let k = of.partition_point(|s| s.2 < y);
+        let hi = of.get(k)?;
+        if hi.2 == y {
+            return Some(vec![(hi.3, 1.0)]);
         }
         let lo = of.get(k.checked_sub(1)?)?;
-        let hi = of[k];
         let f = (y - lo.2) / (hi.2 - lo.2);
         Some(vec![(lo.3, 1.0 - f), (hi.3, f)])
     }
 
-    /// How `signal` responds to a load in `lane` at `y` m from the left kerb: a per-channel
-    /// signal of channels with lateral stations around y reads the stations' lines
-    /// ([`IlSet::at_station`]); any other signal, or `y = None`, its lane's centre line
-    /// ([`IlSet::response`]).
-    pub fn response_at(
-        &self,
-        site: &Site,
-        signal: &SignalDef,
-        lane: u32,
-        y: Option<f64>,
-    ) -> Option<Response> {
-        let centre = self.response(site, signal, lane);
-        let Some(y) = y else { return centre };
-        let is_sum = SignalDef::lane_sum(site, lane).is_ok_and(|s| s.same_terms(signal))
-            && self.find(lane, None).is_some();
-        if is_sum {
-            return centre;
+    /// How the per-channel `signal` responds to a load in `lane` at `y` m from the left kerb:
+    /// each of its channels' lines at the lateral stations around y ([`IlSet::at_station`]);
+    /// `None` when a channel has no station on one side of y (the caller then takes the
+    /// lane's centre line, [`IlSet::response`]).
+    pub fn response_at(&self, signal: &SignalDef, lane: u32, y: f64) -> Option<Response> {
+        let mut out = Response::new();
+        for &(c, w) in &signal.terms {
+            out.extend(self.at_station(lane, c, y)?.into_iter().map(|(i, f)| (i, w * f)));
         }
-        let stations: Option<Vec<Response>> =
-            signal.terms.iter().map(|&(c, _)| self.at_station(lane, c, y)).collect();
-        let Some(stations) = stations else { return centre };
-        Some(
-            signal
-                .terms
-                .iter()
-                .zip(stations)
-                .flat_map(|(&(_, w), r)| r.into_iter().map(move |(i, f)| (i, w * f)))
-                .collect(),
-        )
+        Some(out)
     }
 
     /// How `signal` responds to a load in `lane`, if the lines say.
