@@ -301,6 +301,37 @@ fn a_light_steer_axle_is_found_under_noise() {
     assert!(found >= 10, "every axle found in {found} of 12 runs");
 }
 
+/// The 3-axle truck on the roadway's centre at 30 m/s, smooth and very good roads, noise
+/// 0/5/10 %, two seeds (12 runs, the matrix's own noise draws): the steer (8 % of the GVW)
+/// crosses a VSSB in 0.13 s and the gauges' fit without it leaves mostly the bridge's
+/// vibration (about 5.9 Hz) in the residual, which hid it in all four runs at 10 % noise.
+/// With the vibration fitted as a nuisance in the outer-axle test
+/// (`identify.outer_axle_vibration`) every axle is found in all eight runs at 0–5 % and in at
+/// least three of the four at 10 % (measured: 3; off in a `--site` file: 0; `identify/NOTES.md`
+/// session 24), the steer's spacing within 12 % (measured: ≤ 4.9 %).
+#[test]
+fn a_steer_hidden_by_the_bridges_vibration_is_found() {
+    let args =
+        single_trucks_at("3-axle", "30", "smooth,very-good", "roadway-centre", "2", "0,5,10");
+    let report = eval_json("vibration", &args);
+    let cases = report["case_results"].as_array().expect("case_results");
+    assert_eq!(cases.len(), 12, "two roads, three noise levels, two seeds");
+    let mut found_at_10 = 0;
+    for case in cases {
+        let scenario = &case["scenario"];
+        let noise = case["noise_pct"].as_f64().expect("noise");
+        let v = &case["vehicles"][0];
+        if v["axle_count"] != 3 {
+            assert!(noise > 5.0, "{scenario} at {noise} % noise: {} axles", v["axle_count"]);
+            continue;
+        }
+        found_at_10 += usize::from(noise > 5.0);
+        let e = v["spacing_err_pct"][0].as_f64().expect("steer spacing error");
+        assert!(e.abs() < 12.0, "{scenario} at {noise} %: steer spacing error {e:+.1} %");
+    }
+    assert!(found_at_10 >= 3, "every axle found in {found_at_10} of 4 runs at 10 % noise");
+}
+
 /// The paper's 5-axle truck in lane 1 at 20 and 30 m/s, all four roads, noise 0/5/10 %, two
 /// seeds (48 runs, the matrix's own noise draws): under 10 % noise the isolated fit often reads
 /// the steer merged with the tandem behind it (two positions, the speed low); the split of that

@@ -121,6 +121,9 @@ pub struct Problem<'a> {
     pub t_c: f64,
     /// Baseline polynomial terms per signal (1 = a constant).
     pub baseline_terms: usize,
+    /// A vibration of every signal at one frequency, fitted per signal as a nuisance
+    /// (`None`: none).
+    pub oscillation: Option<Oscillation>,
     /// Speed bounds (m/s).
     pub v_bounds: (f64, f64),
     /// Largest |acceleration| a fit may reach (m/s²).
@@ -130,6 +133,27 @@ pub struct Problem<'a> {
     /// Levenberg–Marquardt stops when an accepted step lowers the RSS by less than this
     /// fraction of it.
     pub rel_tolerance: f64,
+}
+
+/// A narrow-band vibration of the signals (the bridge's dominant mode under the vehicle), a
+/// nuisance of the model: signal j gains Σ_q (c_{j,q}·cos 2πft + s_{j,q}·sin 2πft)·u^q, u the
+/// row index mapped to [−1, 1] and q < `envelope_terms` (a slowly varying amplitude and
+/// phase), 2·`envelope_terms` linear amplitudes per signal. The columns are evaluated at the
+/// rows' centre times (a block mean of D samples of a cosine at f is attenuated by
+/// sin(πfD/fs)/(D·sin(πf/fs)), negligible for blocks far shorter than its period) and are not
+/// low-passed (a zero-phase filter only scales a sinusoid, which its amplitudes absorb).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Oscillation {
+    /// Frequency (Hz).
+    pub freq_hz: f64,
+    /// Polynomial terms of the envelope (≥ 1; 1 = constant amplitude and phase).
+    pub envelope_terms: usize,
+}
+
+impl Oscillation {
+    fn columns_per_signal(oscillation: Option<&Oscillation>) -> usize {
+        oscillation.map_or(0, |o| 2 * o.envelope_terms)
+    }
 }
 
 /// A converged fit.
@@ -342,7 +366,9 @@ impl Problem<'_> {
 
     fn n_lin(&self, vehicles: &[VehicleModel]) -> usize {
         let axles: usize = vehicles.iter().map(|v| v.taus.len()).sum();
-        axles * self.per_axle() + self.signals.len() * self.baseline_terms
+        axles * self.per_axle()
+            + self.signals.len()
+                * (self.baseline_terms + Oscillation::columns_per_signal(self.oscillation.as_ref()))
     }
 
     /// Load terms per group.
@@ -561,6 +587,22 @@ impl Problem<'_> {
                     *x = (2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0).powi(q as i32);
                 }
                 baseline.push(c);
+            }
+            if let Some(o) = &self.oscillation {
+                let w = 2.0 * std::f64::consts::PI * o.freq_hz;
+                let (d, fs) = (self.block as f64, self.fs);
+                for q in 0..o.envelope_terms {
+                    for phase in [0.0, 0.5 * std::f64::consts::PI] {
+                        let mut c = SparseCol::new();
+                        let run = c.push_run(j * t_len, t_len);
+                        for (idx, x) in run.iter_mut().enumerate() {
+                            let u = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
+                            let t = (idx as f64 * d + 0.5 * (d - 1.0)) / fs;
+                            *x = u.powi(q as i32) * (w * t - phase).cos();
+                        }
+                        baseline.push(c);
+                    }
+                }
             }
         }
         let held: Vec<Option<Vec<SparseCol>>> = vehicles
@@ -1073,6 +1115,7 @@ mod tests {
                 spline: None,
                 t_c: 1.0,
                 baseline_terms: 1,
+                oscillation: None,
                 v_bounds: (1.0, 50.0),
                 a_max: 4.0,
                 max_iterations: 1,
@@ -1108,6 +1151,77 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Two axles on two signals with a vibration whose amplitude grows along the window:
+    /// fitted with the vibration as a nuisance (its frequency given) the speed and times are
+    /// exact and the residual vanishes; without it the static model misses them.
+    #[test]
+    fn a_vibration_fitted_as_a_nuisance_leaves_the_axles_exact() {
+        let r1 = Pwl::new(vec![8.0, 10.0, 12.0], vec![0.0, 1.0, 0.0]).expect("pwl");
+        let r2 = Pwl::new(vec![6.0, 10.0, 14.0], vec![0.0, 0.6, 0.0]).expect("pwl");
+        let groups = vec![vec![r1, r2]];
+        let (fs, n) = (256.0, 384);
+        let (v, taus, loads) = (17.0, [0.55, 0.78], [3.0, 5.0]);
+        let (f_vib, omega) = (5.9, 2.0 * std::f64::consts::PI * 5.9);
+        let zero = vec![vec![0.0; n]; 2];
+        fn problem<'a>(
+            signals: &'a [Vec<f64>],
+            groups: &'a [Vec<Pwl>],
+            fs: f64,
+            oscillation: Option<Oscillation>,
+        ) -> Problem<'a> {
+            Problem {
+                fs,
+                t0: 0.0,
+                block: 1,
+                signals,
+                groups,
+                n_nuisance: 0,
+                lowpass: None,
+                s_ref: 10.0,
+                load_order: 0,
+                spline: None,
+                t_c: 1.0,
+                baseline_terms: 1,
+                oscillation,
+                v_bounds: (1.0, 50.0),
+                a_max: 4.0,
+                max_iterations: 60,
+                rel_tolerance: 1e-12,
+            }
+        }
+        let p0 = problem(&zero, &groups, fs, None);
+        let mut data = vec![vec![0.0; n]; 2];
+        for (tau, load) in taus.iter().zip(loads) {
+            let c = p0.axle_columns(&AxleMotion::new(v, 0.0, *tau, 0.0), *tau, Derivs::None);
+            let col = c.cols[0].to_dense(2 * n);
+            for (j, sig) in data.iter_mut().enumerate() {
+                for (k, x) in sig.iter_mut().enumerate() {
+                    *x += load * col[j * n + k];
+                }
+            }
+        }
+        for (j, sig) in data.iter_mut().enumerate() {
+            for (k, x) in sig.iter_mut().enumerate() {
+                let t = k as f64 / fs;
+                *x += (0.4 + 0.3 * t) * (1.0 + j as f64) * (omega * t + 0.7 * j as f64).cos();
+            }
+        }
+        let start = [VehicleModel::free(16.2, vec![0.56, 0.77])];
+        let osc = Oscillation { freq_hz: f_vib, envelope_terms: 2 };
+        let with =
+            problem(&data, &groups, fs, Some(osc)).fit(&start).expect("fit with the vibration");
+        assert!((with.vehicles[0].v - v).abs() < 1e-6, "speed {}", with.vehicles[0].v);
+        for (got, want) in with.vehicles[0].taus.iter().zip(taus) {
+            assert!((got - want).abs() < 1e-7, "time {got} for {want}");
+        }
+        assert!(with.rss < 1e-12 * with.tss, "rss {} of {}", with.rss, with.tss);
+        // Per signal: one baseline term and cos/sin × two envelope terms; one load per axle
+        // (one amplitude group); speed and two times.
+        assert_eq!(with.n_params, 2 * (1 + 4) + 2 + 3);
+        let without = problem(&data, &groups, fs, None).fit(&start).expect("fit without");
+        assert!(without.rss > 1e-3 * without.tss, "rss {} of {}", without.rss, without.tss);
     }
 
     #[test]

@@ -46,12 +46,13 @@ use crate::beam::BeamModel;
 use crate::chain::{Chain, FitBasis};
 use crate::detect::{Detection, detect, per_axle_speed};
 use crate::echo;
-use crate::fit::{FitResult, Problem, VehicleModel};
+use crate::fit::{FitResult, Oscillation, Problem, VehicleModel};
 use crate::lateral::{self, LateralVehicle};
 use crate::lowpass::Lowpass;
 use crate::motion::Trajectory;
 use crate::pwl::Pwl;
 use crate::vehicle::{Quality, VehicleAxles};
+use crate::vibration::dominant_frequency;
 use crate::window::Window;
 
 /// Axles of two vehicles closer than this (m) are one shared axle (not an interferer).
@@ -78,6 +79,8 @@ struct Model {
     crop: Option<Rows>,
     spline: Option<f64>,
     load_order: usize,
+    /// The bridge's vibration fitted as a nuisance (the gauge fits of the outer-axle test).
+    oscillation: Option<Oscillation>,
 }
 
 struct ChainCtx {
@@ -956,7 +959,12 @@ impl Identifier {
     /// The site's fit model on rows `crop`: each axle's load a polynomial of
     /// `load_variation_order`, no spline.
     fn model(&self, crop: Option<Rows>) -> Model {
-        Model { crop, spline: None, load_order: self.settings.load_variation_order }
+        Model {
+            crop,
+            spline: None,
+            load_order: self.settings.load_variation_order,
+            oscillation: None,
+        }
     }
 
     /// Fits `vehicles` on the fit signals `proj` of `basis` with `model`.
@@ -969,7 +977,7 @@ impl Identifier {
         v_filter: f64,
         model: Model,
     ) -> Option<FitResult> {
-        let Model { crop, spline, load_order } = model;
+        let Model { crop, spline, load_order, oscillation } = model;
         let s = &self.settings;
         let n = proj.first()?.len();
         let lp = match s.fit_lowpass_cycles {
@@ -1037,6 +1045,7 @@ impl Identifier {
             }),
             t_c: (ctx.chain.extent().1 - ctx.chain.extent().0) / (2.0 * v_filter),
             baseline_terms: 1,
+            oscillation,
             v_bounds: (s.min_speed_mps, s.max_speed_mps),
             a_max: s.max_accel_mps2,
             max_iterations: s.fit_max_iterations,
@@ -1268,8 +1277,15 @@ impl Identifier {
         let v = veh.v;
         let (first, last) = (*veh.taus.first()?, *veh.taus.last()?);
         let crop = self.gauge_crop(ci, run, veh)?;
-        let fit = |taus: Vec<f64>| self.gauge_fit_held(ci, run, v, taus, interferers, crop);
-        let base = fit(veh.taus.clone())?;
+        let held =
+            |taus: Vec<f64>, osc| self.gauge_fit_held(ci, run, v, taus, interferers, crop, osc);
+        let base = held(veh.taus.clone(), None)?;
+        let (base, osc) = if s.outer_axle_vibration {
+            self.with_vibration(base, |osc| held(veh.taus.clone(), Some(osc)))
+        } else {
+            (base, None)
+        };
+        let fit = |taus: Vec<f64>| held(taus, osc);
         // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last).
         let try_at = |d: f64, found: &mut Option<(f64, f64, FitResult)>| {
             let t = if d > 0.0 { first - d / v } else { last - d / v };
@@ -1338,10 +1354,16 @@ impl Identifier {
             return false;
         }
         let Some(crop) = self.gauge_crop(ci, run, cand) else { return false };
-        let fit = |veh: &VehicleModel| {
-            self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop)
+        let fit = |veh: &VehicleModel, osc| {
+            self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop, osc)
         };
-        let (Some(b), Some(c)) = (fit(base), fit(cand)) else { return false };
+        let Some(b) = fit(base, None) else { return false };
+        let (b, osc) = if s.outer_axle_vibration {
+            self.with_vibration(b, |osc| fit(base, Some(osc)))
+        } else {
+            (b, None)
+        };
+        let Some(c) = fit(cand, osc) else { return false };
         self.gauge_gain_passes(&b, &c, cand.taus.len() - base.taus.len())
     }
 
@@ -1359,7 +1381,9 @@ impl Identifier {
     }
 
     /// The gauge fit (Moses' model on the chain's girder, one load per axle) of an own vehicle
-    /// at speed `v` and passage times `taus`, both held, with the `interferers`, on `crop`.
+    /// at speed `v` and passage times `taus`, both held, with the `interferers`, on `crop`,
+    /// with the bridge's vibration `oscillation` as a nuisance.
+    #[allow(clippy::too_many_arguments)]
     fn gauge_fit_held(
         &self,
         ci: usize,
@@ -1368,11 +1392,33 @@ impl Identifier {
         taus: Vec<f64>,
         interferers: &[VehicleModel],
         crop: Rows,
+        oscillation: Option<Oscillation>,
     ) -> Option<FitResult> {
         let ctx = &self.chains[ci];
         let (basis, proj) = (run.gauge?, run.gauge_proj.as_ref()?);
         let all = with_interferers(VehicleModel::fixed(v, taus), interferers);
-        self.fit_signals(ctx, basis, proj, &all, v, self.model(Some(crop)))
+        self.fit_signals(ctx, basis, proj, &all, v, Model { oscillation, ..self.model(Some(crop)) })
+    }
+
+    /// With `outer_axle_vibration`, the bridge's vibration in `base`'s residual (its
+    /// dominant frequency in `vibration_band_hz`) and `refit(vibration)`, the same fit with
+    /// it as a nuisance; `base` and no vibration when off, without a peak or when the refit
+    /// fails.
+    fn with_vibration(
+        &self,
+        base: FitResult,
+        refit: impl FnOnce(Oscillation) -> Option<FitResult>,
+    ) -> (FitResult, Option<Oscillation>) {
+        let s = &self.settings;
+        let band = (s.vibration_band_hz[0], s.vibration_band_hz[1]);
+        let Some(freq_hz) = dominant_frequency(&base.residual, base.row_rate_hz, band) else {
+            return (base, None);
+        };
+        let osc = Oscillation { freq_hz, envelope_terms: s.vibration_envelope_terms };
+        match refit(osc) {
+            Some(f) => (f, Some(osc)),
+            None => (base, None),
+        }
     }
 
     /// Whether every own axle of fit `f` is a possible axle: its load above
@@ -1509,6 +1555,15 @@ impl Identifier {
         let v_iso = own.v;
         let all = with_interferers(own, interferers);
         let g = self.fit_signals(ctx, basis, proj, &all, v_iso, self.model(None))?;
+        let g = if s.gauge_speed_vibration {
+            self.with_vibration(g, |o| {
+                let model = Model { oscillation: Some(o), ..self.model(None) };
+                self.fit_signals(ctx, basis, proj, &all, v_iso, model)
+            })
+            .0
+        } else {
+            g
+        };
         let v_gauge = g.vehicles[0].v;
         if s.at_speed_bound(v_gauge) {
             return None;

@@ -23,7 +23,8 @@
 //!   shapes projected out of the chain (`nuisance_modes`), a low-pass applied to data and model
 //!   alike (`fit_lowpass_cycles`), axle-load variation in time (`load_variation_order`), and a
 //!   refinement on the global strains against the 1-D beam's influence lines
-//!   (`fit_signal = isolated_then_global`, [`beam`]).
+//!   (`fit_signal = isolated_then_global`, [`beam`]). The outer-axle test's gauge fits carry
+//!   the bridge's vibration as a nuisance ([`vibration`], `outer_axle_vibration`).
 //! - **Paper's estimators** (`peak_times`: Eq. 14/15; `cross_correlation`: Kalin's lag) are kept
 //!   for comparison; they report the detection's figures without a fit.
 //! - **Lanes** ([`identifier`]): every chain's axles merged, amplitudes compared across chains;
@@ -45,6 +46,7 @@ pub mod motion;
 pub mod pwl;
 mod sparse;
 mod vehicle;
+pub mod vibration;
 mod window;
 pub mod xcorr;
 

@@ -201,6 +201,21 @@ pub struct IdentifySettings {
     /// Step of the outer-axle test's search over the extra axle's spacing (m); the best is
     /// then refined to a fifth of it.
     pub outer_axle_step_m: f64,
+    /// Fit the bridge's vibration as a nuisance in the gauge fits of the outer-axle test (and
+    /// of a split that finds a position of its own beyond the vehicle): one frequency, the
+    /// peak of the fit's residual periodogram in `vibration_band_hz`, with per-gauge
+    /// amplitudes whose envelope is a polynomial of `vibration_envelope_terms` terms. The
+    /// static lines leave the vibration in the residual, where it hides a light axle and
+    /// counts as correlated noise (`identify/NOTES.md` session 24).
+    pub outer_axle_vibration: bool,
+    /// Fit the bridge's vibration (as `outer_axle_vibration`) in the gauge fit of
+    /// `gauge_speed` too.
+    pub gauge_speed_vibration: bool,
+    /// Band searched for the vibration's frequency (Hz, low and high); frequencies with
+    /// fewer than 1.5 periods in the fit's rows and above the rows' Nyquist are left out.
+    pub vibration_band_hz: [f64; 2],
+    /// Polynomial terms of the vibration's envelope (1 = constant amplitude and phase).
+    pub vibration_envelope_terms: usize,
     /// After the axles are chosen, refit the vehicle with each axle's load a straight line in
     /// time on every VSSB (`load_variation_order` 1, every sample) and keep that fit's speed
     /// and passage times when it beats the constant-load fit on the same rows by the
@@ -372,6 +387,10 @@ impl Default for IdentifySettings {
             lateral_row_rate_hz: 128.0,
             outer_axle_penalty: 0.5,
             outer_axle_step_m: 1.0,
+            outer_axle_vibration: true,
+            gauge_speed_vibration: false,
+            vibration_band_hz: [1.5, 15.0],
+            vibration_envelope_terms: 3,
             group_max_spacing_m: None,
             cross_lane_ratio: 0.7,
             join_straddling_speed_ratio: 0.15,
@@ -484,6 +503,16 @@ impl IdentifySettings {
                     format!("must be 0 or positive, got {v}"),
                 ));
             }
+        }
+        let [lo, hi] = self.vibration_band_hz;
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+            return Err(SiteError::invalid(
+                "identify.vibration_band_hz",
+                format!("need 0 < low < high, finite, got [{lo}, {hi}]"),
+            ));
+        }
+        if !(1..=6).contains(&self.vibration_envelope_terms) {
+            return Err(SiteError::invalid("identify.vibration_envelope_terms", "must be 1..=6"));
         }
         if let Some(c) = self.fit_lowpass_cycles
             && !(c.is_finite() && c > 0.0)

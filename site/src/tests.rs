@@ -152,6 +152,23 @@ fn identify_counts_are_bounded() {
 }
 
 #[test]
+fn the_vibration_band_and_envelope_are_checked() {
+    let with = |line: &str| format!("{}\n[identify]\n{line}\n", paper_site_toml());
+    for bad in ["vibration_band_hz = [0.0, 15.0]", "vibration_band_hz = [8.0, 4.0]"] {
+        let e = err_of(&with(bad));
+        assert!(e.contains("identify.vibration_band_hz"), "{bad}: {e}");
+    }
+    for bad in ["vibration_envelope_terms = 0", "vibration_envelope_terms = 7"] {
+        let e = err_of(&with(bad));
+        assert!(e.contains("identify.vibration_envelope_terms"), "{bad}: {e}");
+    }
+    let site = Site::from_toml_str(&with("vibration_band_hz = [2.0, 9.5]")).expect("valid");
+    assert_eq!(site.identify.vibration_band_hz, [2.0, 9.5]);
+    let default = Site::from_toml_str(&paper_site_toml()).expect("valid");
+    assert!(default.identify.outer_axle_vibration && !default.identify.gauge_speed_vibration);
+}
+
+#[test]
 fn classify_scheme_is_checked_and_a_table_file_is_read() {
     let site = Site::from_toml_str(&paper_site_toml()).expect("valid site");
     assert_eq!(site.classify.scheme, "fhwa13");
