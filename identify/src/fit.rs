@@ -579,6 +579,22 @@ impl Problem<'_> {
         let (n, t_len) = (self.rows(), self.len());
         let y = DVector::from_iterator(n, self.signals.iter().flatten().copied());
         let mut baseline = Vec::new();
+        // cos and sin of 2πf·t at the rows' centre times, by rotation (one complex product
+        // per row, the same for every signal).
+        let waves = self.oscillation.as_ref().map_or((Vec::new(), Vec::new()), |o| {
+            let (d, fs) = (self.block as f64, self.fs);
+            let step = 2.0 * std::f64::consts::PI * o.freq_hz * d / fs;
+            let start = 2.0 * std::f64::consts::PI * o.freq_hz * 0.5 * (d - 1.0) / fs;
+            let (c1, s1) = (step.cos(), step.sin());
+            let (mut c, mut s) = (start.cos(), start.sin());
+            let (mut cos, mut sin) = (Vec::with_capacity(t_len), Vec::with_capacity(t_len));
+            for _ in 0..t_len {
+                cos.push(c);
+                sin.push(s);
+                (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
+            }
+            (cos, sin)
+        });
         for j in 0..self.signals.len() {
             for q in 0..self.baseline_terms {
                 let mut c = SparseCol::new();
@@ -589,16 +605,13 @@ impl Problem<'_> {
                 baseline.push(c);
             }
             if let Some(o) = &self.oscillation {
-                let w = 2.0 * std::f64::consts::PI * o.freq_hz;
-                let (d, fs) = (self.block as f64, self.fs);
                 for q in 0..o.envelope_terms {
-                    for phase in [0.0, 0.5 * std::f64::consts::PI] {
+                    for wave in [&waves.0, &waves.1] {
                         let mut c = SparseCol::new();
                         let run = c.push_run(j * t_len, t_len);
                         for (idx, x) in run.iter_mut().enumerate() {
                             let u = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
-                            let t = (idx as f64 * d + 0.5 * (d - 1.0)) / fs;
-                            *x = u.powi(q as i32) * (w * t - phase).cos();
+                            *x = u.powi(q as i32) * wave[idx];
                         }
                         baseline.push(c);
                     }

@@ -8,9 +8,9 @@
 //!
 //! The frequency is the peak of the Hann-windowed periodogram pooled over the signals,
 //! P(f) = Σ_j |Σ_n w_n·r_{j,n}·e^{−2πi·f·n/f_r}|² (f_r the rows per second, w the Hann
-//! window, which keeps a slow misfit's leakage out of the band), on a grid eight times finer
-//! than the rows' resolution f_r/N, refined by a parabola through the peak and its
-//! neighbours. Frequencies in Hz.
+//! window, which keeps a slow misfit's leakage out of the band): on the rows' resolution
+//! f_r/N first, then on a grid eight times finer over the best bin's neighbours, refined by a
+//! parabola through the peak and its neighbours. Frequencies in Hz.
 
 /// Grid points per periodogram bin f_r/N.
 const OVERSAMPLE: f64 = 8.0;
@@ -58,11 +58,18 @@ pub fn dominant_frequency(
             })
             .sum()
     };
-    let df = row_rate_hz / (n as f64 * OVERSAMPLE);
-    let steps = ((hi - lo) / df).floor() as usize;
+    // The bins first, then the finer grid over the best bin's neighbours.
+    let bin = row_rate_hz / n as f64;
+    let coarse = ((hi - lo) / bin).floor() as usize;
+    let (kc, _) =
+        (0..=coarse).map(|k| (k, power(lo + k as f64 * bin))).max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let df = bin / OVERSAMPLE;
+    let from = (lo + kc as f64 * bin - bin).max(lo);
+    let to = (lo + kc as f64 * bin + bin).min(hi);
+    let steps = ((to - from) / df).floor() as usize;
     let grid: Vec<(f64, f64)> = (0..=steps)
         .map(|k| {
-            let f = lo + k as f64 * df;
+            let f = from + k as f64 * df;
             (f, power(f))
         })
         .collect();
