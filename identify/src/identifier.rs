@@ -1280,11 +1280,8 @@ impl Identifier {
         let held =
             |taus: Vec<f64>, osc| self.gauge_fit_held(ci, run, v, taus, interferers, crop, osc);
         let base = held(veh.taus.clone(), None)?;
-        let (base, osc) = if s.outer_axle_vibration {
-            self.with_vibration(base, |osc| held(veh.taus.clone(), Some(osc)))
-        } else {
-            (base, None)
-        };
+        let (base, osc) = self
+            .with_vibration(s.outer_axle_vibration, base, |osc| held(veh.taus.clone(), Some(osc)));
         let fit = |taus: Vec<f64>| held(taus, osc);
         // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last).
         let try_at = |d: f64, found: &mut Option<(f64, f64, FitResult)>| {
@@ -1358,11 +1355,7 @@ impl Identifier {
             self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop, osc)
         };
         let Some(b) = fit(base, None) else { return false };
-        let (b, osc) = if s.outer_axle_vibration {
-            self.with_vibration(b, |osc| fit(base, Some(osc)))
-        } else {
-            (b, None)
-        };
+        let (b, osc) = self.with_vibration(s.outer_axle_vibration, b, |osc| fit(base, Some(osc)));
         let Some(c) = fit(cand, osc) else { return false };
         self.gauge_gain_passes(&b, &c, cand.taus.len() - base.taus.len())
     }
@@ -1400,24 +1393,35 @@ impl Identifier {
         self.fit_signals(ctx, basis, proj, &all, v, Model { oscillation, ..self.model(Some(crop)) })
     }
 
-    /// With `outer_axle_vibration`, the bridge's vibration in `base`'s residual (its
-    /// dominant frequency in `vibration_band_hz`) and `refit(vibration)`, the same fit with
-    /// it as a nuisance; `base` and no vibration when off, without a peak or when the refit
-    /// fails.
+    /// When `on`, the bridge's vibration in `base`'s residual (its dominant frequency in
+    /// `vibration_band_hz`, [`dominant_frequency`]) and `refit(vibration)`, the same fit with
+    /// it as a nuisance, when that beats `base` by the axle count's criterion
+    /// (`order_penalty`, N rows); `base` and no vibration when off, without a peak, when the
+    /// refit fails or does not pay for its amplitudes.
     fn with_vibration(
         &self,
+        on: bool,
         base: FitResult,
         refit: impl FnOnce(Oscillation) -> Option<FitResult>,
     ) -> (FitResult, Option<Oscillation>) {
         let s = &self.settings;
+        if !on {
+            return (base, None);
+        }
         let band = (s.vibration_band_hz[0], s.vibration_band_hz[1]);
         let Some(freq_hz) = dominant_frequency(&base.residual, base.row_rate_hz, band) else {
             return (base, None);
         };
         let osc = Oscillation { freq_hz, envelope_terms: s.vibration_envelope_terms };
-        match refit(osc) {
-            Some(f) => (f, Some(osc)),
-            None => (base, None),
+        // The vibration is a model term like an axle: it must pay for its amplitudes by the
+        // axle count's criterion, or a residual without one (a missing axle's smooth bump
+        // under white noise) lends it the axle's signal.
+        let r = refit(osc);
+        match r {
+            Some(f) if f.criterion(s.order_penalty) < base.criterion(s.order_penalty) => {
+                (f, Some(osc))
+            }
+            _ => (base, None),
         }
     }
 
@@ -1555,15 +1559,10 @@ impl Identifier {
         let v_iso = own.v;
         let all = with_interferers(own, interferers);
         let g = self.fit_signals(ctx, basis, proj, &all, v_iso, self.model(None))?;
-        let g = if s.gauge_speed_vibration {
-            self.with_vibration(g, |o| {
-                let model = Model { oscillation: Some(o), ..self.model(None) };
-                self.fit_signals(ctx, basis, proj, &all, v_iso, model)
-            })
-            .0
-        } else {
-            g
-        };
+        let (g, _) = self.with_vibration(s.gauge_speed_vibration, g, |o| {
+            let model = Model { oscillation: Some(o), ..self.model(None) };
+            self.fit_signals(ctx, basis, proj, &all, v_iso, model)
+        });
         let v_gauge = g.vehicles[0].v;
         if s.at_speed_bound(v_gauge) {
             return None;

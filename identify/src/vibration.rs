@@ -17,7 +17,8 @@ const OVERSAMPLE: f64 = 8.0;
 
 /// The frequency (Hz) in `band_hz` where the pooled periodogram of `residual` (one row list
 /// per signal, `row_rate_hz` rows per second) peaks; `None` for empty rows, a band outside
-/// (1.5 periods of the rows, Nyquist), or a residual without power there.
+/// (1.5 periods of the rows, Nyquist), a residual without power there, or a maximum on the
+/// band's edge (the power rises beyond the band: no peak inside it).
 pub fn dominant_frequency(
     residual: &[Vec<f64>],
     row_rate_hz: f64,
@@ -63,6 +64,11 @@ pub fn dominant_frequency(
     let coarse = ((hi - lo) / bin).floor() as usize;
     let (kc, _) =
         (0..=coarse).map(|k| (k, power(lo + k as f64 * bin))).max_by(|a, b| a.1.total_cmp(&b.1))?;
+    // A maximum on the band's edge is power rising beyond it (a slow misfit such as a
+    // missing axle's bump below the band), not a vibration inside it.
+    if kc == 0 || kc == coarse {
+        return None;
+    }
     let df = bin / OVERSAMPLE;
     let from = (lo + kc as f64 * bin - bin).max(lo);
     let to = (lo + kc as f64 * bin + bin).min(hi);
@@ -116,6 +122,20 @@ mod tests {
         // The 25 Hz component is the peak of a band that holds it.
         let g = dominant_frequency(&signals, fr, (20.0, 40.0)).expect("a peak");
         assert!((g - 25.0).abs() < 0.1 * resolution, "found {g} Hz for 25 Hz");
+    }
+
+    /// A smooth bump (a missing axle's response under white noise) has its power below any
+    /// band of vibrations: its periodogram falls across the band, and no peak is reported.
+    #[test]
+    fn a_slow_bump_is_no_vibration() {
+        let fr = 128.0;
+        let bump: Vec<f64> = (0..400)
+            .map(|i| {
+                let t = i as f64 / fr - 1.5;
+                (-t * t / 0.08).exp()
+            })
+            .collect();
+        assert_eq!(dominant_frequency(&[bump], fr, (1.5, 15.0)), None);
     }
 
     #[test]

@@ -204,9 +204,11 @@ pub struct IdentifySettings {
     /// Fit the bridge's vibration as a nuisance in the gauge fits of the outer-axle test (and
     /// of a split that finds a position of its own beyond the vehicle): one frequency, the
     /// peak of the fit's residual periodogram in `vibration_band_hz`, with per-gauge
-    /// amplitudes whose envelope is a polynomial of `vibration_envelope_terms` terms. The
-    /// static lines leave the vibration in the residual, where it hides a light axle and
-    /// counts as correlated noise (`identify/NOTES.md` session 24).
+    /// amplitudes whose envelope is a polynomial of `vibration_envelope_terms` terms, kept
+    /// when it beats the fit without it by the axle count's criterion (`order_penalty`) and
+    /// the peak lies inside the band. The static lines leave the vibration in the residual,
+    /// where it hides a light axle and counts as correlated noise (`identify/NOTES.md`
+    /// session 24).
     pub outer_axle_vibration: bool,
     /// Fit the bridge's vibration (as `outer_axle_vibration`) in the gauge fit of
     /// `gauge_speed` too.
