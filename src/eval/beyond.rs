@@ -121,6 +121,7 @@ impl Beyond {
 mod tests {
     use super::*;
     use crate::eval::cases::Loading;
+    use crate::eval::matching::LaneGeometry;
     use crate::eval::score::score;
     use crate::record::VehicleRecord;
     use bwim_sim::truth::TruthVehicle;
@@ -186,7 +187,12 @@ mod tests {
     }
 
     fn case(scenario: Scenario, truth: &[TruthVehicle], records: &[VehicleRecord]) -> CaseResult {
-        CaseResult::scored(scenario, 0.0, score(truth, records, None, &[2.2, 6.3]), Vec::new())
+        CaseResult::scored(
+            scenario,
+            0.0,
+            score(truth, records, None, &LaneGeometry::centres(&[2.2, 6.3])),
+            Vec::new(),
+        )
     }
 
     #[test]

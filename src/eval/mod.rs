@@ -9,6 +9,7 @@
 
 pub mod beyond;
 pub mod cases;
+pub mod matching;
 pub mod paper;
 pub mod report;
 pub mod score;

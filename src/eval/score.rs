@@ -18,6 +18,7 @@ use bwim_stages::process::{ClassTable, class_code, class_table};
 use serde::Serialize;
 
 use crate::eval::cases::{Loading, Scenario};
+use crate::eval::matching::LaneGeometry;
 use crate::pipeline::Pipeline;
 use crate::record::VehicleRecord;
 
@@ -312,7 +313,7 @@ pub fn run_scenario(
     let rms = passage_rms(&run.samples[a * channels..b * channels], channels);
 
     let classes = class_table(&ctx.site)?;
-    let lane_centres: Vec<f64> = ctx.site.lanes.iter().map(|l| l.centre_y_m).collect();
+    let lanes = LaneGeometry::of(&ctx.site);
     let mut out = Vec::with_capacity(noise_levels.len());
     for (k, &noise_pct) in noise_levels.iter().enumerate() {
         let mut samples = run.samples.clone();
@@ -325,7 +326,7 @@ pub fn run_scenario(
         let outcomes = pipeline.run_all(&samples, BLOCK_FRAMES)?;
         let errors = outcomes.iter().filter_map(|o| o.error.clone()).collect();
         let records: Vec<VehicleRecord> = outcomes.into_iter().flat_map(|o| o.records).collect();
-        let scores = score(&run.truth.vehicles, &records, classes.as_ref(), &lane_centres);
+        let scores = score(&run.truth.vehicles, &records, classes.as_ref(), &lanes);
         let mut case = CaseResult::scored(scenario.clone(), noise_pct, scores, errors);
         case.records = records;
         out.push(case);
@@ -338,25 +339,27 @@ fn pct(id: f64, truth: f64) -> f64 {
 }
 
 /// Matches records to true vehicles and scores each; the true class is that `classes` gives
-/// the true axles (every axle, groups resolved); `lane_centres_m` decide which vehicles
-/// straddle two lanes.
+/// the true axles (every axle, groups resolved); `lanes` give the sections where passages are
+/// compared and the centres that decide which vehicles straddle two lanes.
 pub fn score<'a>(
     truth: &[TruthVehicle],
     records: &'a [VehicleRecord],
     classes: Option<&ClassTable>,
-    lane_centres_m: &[f64],
+    lanes: &LaneGeometry,
 ) -> (Vec<VehicleScore>, Vec<&'a VehicleRecord>) {
     let mut used = vec![false; records.len()];
     let several = truth.len() > 1;
     let mut scores = Vec::with_capacity(truth.len());
     for t in truth {
+        let passage = lanes.passage_s(t.lane, t.entry_time_s, t.speed_mps, t.accel_mps2);
         let best = records
             .iter()
             .enumerate()
             .filter(|(i, _)| !used[*i])
             .map(|(i, r)| {
-                let cost = (r.entry_time_s - t.entry_time_s).abs()
-                    + if several && r.lane != t.lane { 10.0 } else { 0.0 };
+                let at = lanes.passage_s(r.lane, r.entry_time_s, r.speed_mps, r.accel_mps2);
+                let cost =
+                    (at - passage).abs() + if several && r.lane != t.lane { 10.0 } else { 0.0 };
                 (i, cost)
             })
             .filter(|(_, cost)| *cost < 2.0)
@@ -369,7 +372,7 @@ pub fn score<'a>(
             lane: t.lane,
             found: best.is_some(),
             lane_identified: None,
-            straddles: straddles(t.lateral_y_m, lane_centres_m),
+            straddles: straddles(t.lateral_y_m, &lanes.centres_m),
             speed_true_mps: t.speed_mps,
             speed_mps: None,
             speed_err_pct: None,
@@ -496,7 +499,8 @@ mod tests {
         // Right lane and class; right lane, wrong class; no record.
         let r = [record(1, 6.01, want), record(2, 20.02, want + 1)];
         let centres = [2.2, 6.3];
-        let (s, phantoms) = score(&t, &r, Some(&table), &centres);
+        let lanes = LaneGeometry::centres(&centres);
+        let (s, phantoms) = score(&t, &r, Some(&table), &lanes);
         assert!(phantoms.is_empty());
         // A record left over is a phantom; this one carries no flag, the same flagged does.
         let single = Scenario::Single {
@@ -506,11 +510,11 @@ mod tests {
             loading: Loading::Lane1Centre,
             seed: 1,
         };
-        let c = CaseResult::scored(single.clone(), 0.0, score(&t[..1], &r, None, &centres), vec![]);
+        let c = CaseResult::scored(single.clone(), 0.0, score(&t[..1], &r, None, &lanes), vec![]);
         assert_eq!((c.phantoms, c.phantoms_unflagged), (1, 1));
         let mut doubted = r.clone();
         doubted[1].flags.push("unclassified: no class".into());
-        let c = CaseResult::scored(single, 0.0, score(&t[..1], &doubted, None, &centres), vec![]);
+        let c = CaseResult::scored(single, 0.0, score(&t[..1], &doubted, None, &lanes), vec![]);
         assert_eq!((c.phantoms, c.phantoms_unflagged), (1, 0));
         assert!(s.iter().all(|v| v.class_true == want));
         assert!(s[0].found && s[0].lane_ok() == Some(true) && s[0].class_ok());
@@ -537,14 +541,14 @@ mod tests {
         assert_eq!((sum.straddle_flagged_pct, sum.lane_uncertain_other_pct), (0.0, 0.0));
         assert!((sum.class_ok_pct - 100.0 / 3.0).abs() < 1e-9, "{}", sum.class_ok_pct);
         // One vehicle alone is matched in any lane: a wrong lane is scored as such.
-        let (s, _) = score(&[truth(1, 2, 6.0)], &[record(1, 6.01, want)], Some(&table), &centres);
+        let (s, _) = score(&[truth(1, 2, 6.0)], &[record(1, 6.01, want)], Some(&table), &lanes);
         assert!(s[0].found && s[0].lane_ok() == Some(false) && s[0].class_ok());
         // At the roadway centre (4.25 m) a vehicle straddles both lanes: its lane is not scored.
         let mut mid = truth(1, 1, 6.0);
         mid.lateral_y_m = 4.25;
         let mut flagged = record(2, 6.01, want);
         flagged.flags.push("lane_uncertain: …".into());
-        let (s, _) = score(&[mid], &[flagged], Some(&table), &centres);
+        let (s, _) = score(&[mid], &[flagged], Some(&table), &lanes);
         assert!(s[0].straddles && s[0].lane_ok().is_none());
         let sum = crate::eval::summary::Summary::of(&[CaseResult {
             scenario: Scenario::Single {
@@ -565,7 +569,30 @@ mod tests {
         assert_eq!((sum.lane_straddling, sum.straddle_flagged_pct), (1, 100.0));
         assert!(!straddles(3.9, &centres) && straddles(4.4, &centres) && !straddles(4.25, &[2.2]));
         // Without a table every true class is 0.
-        let (s, _) = score(&t, &r, None, &centres);
+        let (s, _) = score(&t, &r, None, &lanes);
         assert!(s.iter().all(|v| v.class_true == 0));
+    }
+
+    /// The built-in bridge's seed-4 case of `bwim eval --trucks 2-axle --speeds 20 --roads
+    /// average --noise 0 --loadings lane1-centre`: the truck read 27 % fast enters 0.13 s early
+    /// by its own speed, and a light phantom of lane 2 enters nearer the truth. At the gauges
+    /// (11 m from the entrance) the truck's record passes within 0.011 s, the phantom 0.09 s.
+    #[test]
+    fn records_are_matched_where_the_gauges_see_them() {
+        let t = truth(1, 1, 6.0);
+        let mut fast = record(1, 6.129, 0);
+        fast.speed_mps = 25.49;
+        let mut phantom = record(2, 5.979, 0);
+        (phantom.speed_mps, phantom.gvw_kn) = (16.58, 1.5);
+        let records = [fast, phantom];
+        let at_gauges =
+            LaneGeometry { centres_m: vec![2.125, 6.375], sections_m: vec![(1, 11.0), (2, 11.0)] };
+        let (s, left) = score(std::slice::from_ref(&t), &records, None, &at_gauges);
+        assert_eq!((s[0].lane_identified, s[0].gvw_kn), (Some(1), Some(120.0)));
+        assert_eq!(left.len(), 1);
+        assert_eq!(left[0].lane, 2);
+        // At the entrance the phantom would have been taken.
+        let (s, _) = score(&[t], &records, None, &LaneGeometry::centres(&[2.125, 6.375]));
+        assert_eq!(s[0].lane_identified, Some(2));
     }
 }
