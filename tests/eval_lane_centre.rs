@@ -537,6 +537,16 @@ fn a_straddling_truck_read_on_both_chains_is_one_vehicle() {
     }
 }
 
+/// The case of seed `seed` in an eval report.
+fn seed_case(report: &Value, seed: u64) -> &Value {
+    report["case_results"]
+        .as_array()
+        .expect("case_results")
+        .iter()
+        .find(|c| c["scenario"]["seed"] == seed)
+        .unwrap_or_else(|| panic!("no case of seed {seed}"))
+}
+
 /// Session 23: the 2-axle truck at 15 m/s in lane 1 on the good road (seed 2 of 2, no noise)
 /// was read with a third axle 2.8 m behind its rear one (its bounce), which the weighing held
 /// at 0 kN: a record of three axles no class matched. The unloaded last axle is removed
@@ -544,14 +554,26 @@ fn a_straddling_truck_read_on_both_chains_is_one_vehicle() {
 #[test]
 fn an_axle_the_weighing_holds_at_zero_behind_the_truck_is_no_axle() {
     let j = eval_json("unloaded-tail", &single_trucks("2-axle", "15", "good", "lane1-centre", "2"));
-    let c = j["case_results"]
-        .as_array()
-        .expect("case_results")
-        .iter()
-        .find(|c| c["scenario"]["seed"] == 2)
-        .expect("seed 2");
+    let c = seed_case(&j, 2);
     let v = &c["vehicles"][0];
     assert_eq!((v["axle_count"].as_u64(), v["class_code"].as_u64()), (Some(2), Some(5)), "{v}");
     assert!(flagged(v, "unloaded_axles_dropped"), "{v}");
     assert_eq!(c["phantoms"], 0, "{}", c["phantom_records"]);
+}
+
+/// Session 25: the 2-axle truck at 25 m/s in lane 1 on the average road (seed 2 of 2, no
+/// noise) was read with a third axle 2.3 m behind its rear one at +25 % in speed: the bounce
+/// of the rear axle's load, its peaks at the two VSSBs 2 m apart read as two axles at a wrong
+/// speed. The add step now judges a new axle at the vehicle's fitted speed
+/// (`identify.add_axle_speed_held`): two axles, speed within 12 % (measured +9.1 %; off in a
+/// `--site` file: three axles, +25.0 %).
+#[test]
+fn an_axle_that_buys_its_gain_with_a_speed_change_is_not_added() {
+    let j =
+        eval_json("speed-held-add", &single_trucks("2-axle", "25", "average", "lane1-centre", "2"));
+    let c = seed_case(&j, 2);
+    let v = &c["vehicles"][0];
+    assert_eq!(v["axle_count"].as_u64(), Some(2), "{v}");
+    let e = v["speed_err_pct"].as_f64().expect("speed error");
+    assert!(e.abs() < 12.0, "speed error {e} %: {v}");
 }

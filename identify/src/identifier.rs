@@ -19,8 +19,9 @@
 //!    add from the residual's matched filter), every position tested for an unresolved group.
 //!    A sub-axle (a split of a position, or an added axle closer than the VSSB resolution to
 //!    another) is judged by its own criterion (`group_split_penalty`, over the effective rows
-//!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]), a split with the speed
-//!    held at the unsplit fit's. A split whose refit moves a sub-axle beyond the VSSB resolution
+//!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]); a split, and every
+//!    axle the matched filter adds (`add_axle_speed_held`), is judged with the speed held at
+//!    the fit's and refitted with it free once accepted. A split whose refit moves a sub-axle beyond the VSSB resolution
 //!    is a new position (`split_new_position`: the axle-count criterion over the effective
 //!    rows, or beyond the vehicle's ends the outer-axle test's on the gauges). A group's fitted
 //!    axles are reported one by one when they are plausible (spacing, load share:
@@ -1160,10 +1161,29 @@ impl Identifier {
             cand.taus.push(t_new);
             cand.taus.sort_by(f64::total_cmp);
             let k = cand.taus.iter().position(|t| *t == t_new).unwrap_or(0);
-            match fit(&cand) {
-                Some(f) if added(&f, &best, k) && self.plausible_axles(&f) => best = f,
-                _ => break,
-            }
+            // Judged at the vehicle's fitted speed, as a group split is: a new axle may not buy
+            // its gain with a speed change (one dynamically loaded axle's peaks at two VSSBs
+            // read as two axles at a wrong speed); an accepted one is refitted with it free.
+            let hold = s.add_axle_speed_held && cand.speed_free;
+            cand.speed_free = !hold;
+            let Some(judged) = fit(&cand).filter(|f| added(f, &best, k) && self.plausible_axles(f))
+            else {
+                break;
+            };
+            best = if hold {
+                let mut free = judged.vehicles[0].clone();
+                free.speed_free = true;
+                match fit(&free) {
+                    Some(f) if self.plausible_axles(&f) => f,
+                    _ => {
+                        let mut judged = judged;
+                        judged.vehicles[0].speed_free = true;
+                        judged
+                    }
+                }
+            } else {
+                judged
+            };
         }
         // Groups: consecutive fitted axles closer than the VSSB resolution are one position;
         // each position is then tested for unresolved sub-axles by splitting its fitted axles.

@@ -175,6 +175,12 @@ pub struct IdentifySettings {
     /// on the gauges (`outer_axle_penalty`; needs `outer_axle_test` and the site's
     /// per-channel lines). Default on (`identify/NOTES.md` session 18).
     pub split_new_position: bool,
+    /// The add step (the residual's matched filter) judges a new axle at the vehicle's fitted
+    /// speed, as the group split does, and refits an accepted one with the speed free: a new
+    /// axle may not buy its gain with a speed change (on a rough road one dynamically loaded
+    /// axle's peaks at the two VSSBs read as two axles at a wrong speed). Default on
+    /// (`identify/NOTES.md` session 25).
+    pub add_axle_speed_held: bool,
     /// Before the isolated add step, test one more axle ahead of the vehicle's first or behind
     /// its last on the chain's gauge strains with the site's influence lines, which see an
     /// axle over the whole span, not over one VSSB base (a light steer axle under noise).
@@ -379,6 +385,7 @@ impl Default for IdentifySettings {
             min_relative_axle_load: 0.08,
             group_split_test: true,
             split_new_position: true,
+            add_axle_speed_held: true,
             outer_axle_test: true,
             gauge_speed: true,
             gauge_speed_max_z: 6.0,
