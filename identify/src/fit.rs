@@ -595,26 +595,28 @@ impl Problem<'_> {
             }
             (cos, sin)
         });
+        // u^q, u the row index mapped to [−1, 1]: the baseline polynomials and the vibration's
+        // envelope, the same for every signal.
+        let envelope_terms = self.oscillation.as_ref().map_or(0, |o| o.envelope_terms);
+        let powers: Vec<Vec<f64>> = (0..self.baseline_terms.max(envelope_terms))
+            .map(|q| {
+                (0..t_len)
+                    .map(|idx| (2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0).powi(q as i32))
+                    .collect()
+            })
+            .collect();
+        let mut push = |j: usize, values: &mut dyn Iterator<Item = f64>| {
+            let mut c = SparseCol::new();
+            c.push_run(j * t_len, t_len).iter_mut().zip(values).for_each(|(x, v)| *x = v);
+            baseline.push(c);
+        };
         for j in 0..self.signals.len() {
-            for q in 0..self.baseline_terms {
-                let mut c = SparseCol::new();
-                let run = c.push_run(j * t_len, t_len);
-                for (idx, x) in run.iter_mut().enumerate() {
-                    *x = (2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0).powi(q as i32);
-                }
-                baseline.push(c);
+            for u_q in &powers[..self.baseline_terms] {
+                push(j, &mut u_q.iter().copied());
             }
-            if let Some(o) = &self.oscillation {
-                for q in 0..o.envelope_terms {
-                    for wave in [&waves.0, &waves.1] {
-                        let mut c = SparseCol::new();
-                        let run = c.push_run(j * t_len, t_len);
-                        for (idx, x) in run.iter_mut().enumerate() {
-                            let u = 2.0 * idx as f64 / (t_len.max(2) - 1) as f64 - 1.0;
-                            *x = u.powi(q as i32) * wave[idx];
-                        }
-                        baseline.push(c);
-                    }
+            for u_q in &powers[..envelope_terms] {
+                for wave in [&waves.0, &waves.1] {
+                    push(j, &mut u_q.iter().zip(wave).map(|(u, w)| u * w));
                 }
             }
         }
@@ -1083,6 +1085,35 @@ fn independent_columns(
 mod tests {
     use super::*;
 
+    /// A problem of `signals` (every sample a row, s_ref = 10 m, one baseline constant per
+    /// signal, no filter) with `oscillation`, fitted to convergence.
+    fn problem<'a>(
+        signals: &'a [Vec<f64>],
+        groups: &'a [Vec<Pwl>],
+        fs: f64,
+        oscillation: Option<Oscillation>,
+    ) -> Problem<'a> {
+        Problem {
+            fs,
+            t0: 0.0,
+            block: 1,
+            signals,
+            groups,
+            n_nuisance: 0,
+            lowpass: None,
+            s_ref: 10.0,
+            load_order: 0,
+            spline: None,
+            t_c: 1.0,
+            baseline_terms: 1,
+            oscillation,
+            v_bounds: (1.0, 50.0),
+            a_max: 4.0,
+            max_iterations: 60,
+            rel_tolerance: 1e-12,
+        }
+    }
+
     fn result_with(residual: Vec<Vec<f64>>) -> FitResult {
         let n = residual.iter().map(Vec::len).sum();
         let rss = residual.iter().flatten().map(|x| x * x).sum();
@@ -1115,25 +1146,7 @@ mod tests {
         for block in [1, 8] {
             let signals = vec![vec![0.0; n / block]];
             let rows = n / block;
-            let p = Problem {
-                fs,
-                t0: 0.0,
-                block,
-                signals: &signals,
-                groups: &groups,
-                n_nuisance: 0,
-                lowpass: None,
-                s_ref: 10.0,
-                load_order: 0,
-                spline: None,
-                t_c: 1.0,
-                baseline_terms: 1,
-                oscillation: None,
-                v_bounds: (1.0, 50.0),
-                a_max: 4.0,
-                max_iterations: 1,
-                rel_tolerance: 1e-6,
-            };
+            let p = Problem { block, max_iterations: 1, ..problem(&signals, &groups, fs, None) };
             let t_ref = 0.3;
             // ∂/∂τ and ∂/∂v as the fit of a constant-speed vehicle builds them (at a = 0 the
             // constant-speed form), ∂/∂a as that of a vehicle whose acceleration is fitted.
@@ -1178,32 +1191,6 @@ mod tests {
         let (v, taus, loads) = (17.0, [0.55, 0.78], [3.0, 5.0]);
         let (f_vib, omega) = (5.9, 2.0 * std::f64::consts::PI * 5.9);
         let zero = vec![vec![0.0; n]; 2];
-        fn problem<'a>(
-            signals: &'a [Vec<f64>],
-            groups: &'a [Vec<Pwl>],
-            fs: f64,
-            oscillation: Option<Oscillation>,
-        ) -> Problem<'a> {
-            Problem {
-                fs,
-                t0: 0.0,
-                block: 1,
-                signals,
-                groups,
-                n_nuisance: 0,
-                lowpass: None,
-                s_ref: 10.0,
-                load_order: 0,
-                spline: None,
-                t_c: 1.0,
-                baseline_terms: 1,
-                oscillation,
-                v_bounds: (1.0, 50.0),
-                a_max: 4.0,
-                max_iterations: 60,
-                rel_tolerance: 1e-12,
-            }
-        }
         let p0 = problem(&zero, &groups, fs, None);
         let mut data = vec![vec![0.0; n]; 2];
         for (tau, load) in taus.iter().zip(loads) {

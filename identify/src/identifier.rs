@@ -1165,25 +1165,18 @@ impl Identifier {
             // its gain with a speed change (one dynamically loaded axle's peaks at two VSSBs
             // read as two axles at a wrong speed); an accepted one is refitted with it free.
             let hold = s.add_axle_speed_held && cand.speed_free;
-            cand.speed_free = !hold;
-            let Some(judged) = fit(&cand).filter(|f| added(f, &best, k) && self.plausible_axles(f))
+            cand.speed_free &= !hold;
+            let Some(mut judged) =
+                fit(&cand).filter(|f| added(f, &best, k) && self.plausible_axles(f))
             else {
                 break;
             };
-            best = if hold {
-                let mut free = judged.vehicles[0].clone();
-                free.speed_free = true;
-                match fit(&free) {
-                    Some(f) if self.plausible_axles(&f) => f,
-                    _ => {
-                        let mut judged = judged;
-                        judged.vehicles[0].speed_free = true;
-                        judged
-                    }
-                }
-            } else {
-                judged
-            };
+            if hold {
+                judged.vehicles[0].speed_free = true;
+                judged =
+                    fit(&judged.vehicles[0]).filter(|f| self.plausible_axles(f)).unwrap_or(judged);
+            }
+            best = judged;
         }
         // Groups: consecutive fitted axles closer than the VSSB resolution are one position;
         // each position is then tested for unresolved sub-axles by splitting its fitted axles.
@@ -1299,9 +1292,8 @@ impl Identifier {
         let crop = self.gauge_crop(ci, run, veh)?;
         let held =
             |taus: Vec<f64>, osc| self.gauge_fit_held(ci, run, v, taus, interferers, crop, osc);
-        let base = held(veh.taus.clone(), None)?;
-        let (base, osc) = self
-            .with_vibration(s.outer_axle_vibration, base, |osc| held(veh.taus.clone(), Some(osc)));
+        let (base, osc) =
+            self.with_vibration(s.outer_axle_vibration, |osc| held(veh.taus.clone(), osc))?;
         let fit = |taus: Vec<f64>| held(taus, osc);
         // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last).
         let try_at = |d: f64, found: &mut Option<(f64, f64, FitResult)>| {
@@ -1374,8 +1366,10 @@ impl Identifier {
         let fit = |veh: &VehicleModel, osc| {
             self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop, osc)
         };
-        let Some(b) = fit(base, None) else { return false };
-        let (b, osc) = self.with_vibration(s.outer_axle_vibration, b, |osc| fit(base, Some(osc)));
+        let Some((b, osc)) = self.with_vibration(s.outer_axle_vibration, |osc| fit(base, osc))
+        else {
+            return false;
+        };
         let Some(c) = fit(cand, osc) else { return false };
         self.gauge_gain_passes(&b, &c, cand.taus.len() - base.taus.len())
     }
@@ -1413,36 +1407,36 @@ impl Identifier {
         self.fit_signals(ctx, basis, proj, &all, v, Model { oscillation, ..self.model(Some(crop)) })
     }
 
-    /// When `on`, the bridge's vibration in `base`'s residual (its dominant frequency in
-    /// `vibration_band_hz`, [`dominant_frequency`]) and `refit(vibration)`, the same fit with
-    /// it as a nuisance, when that beats `base` by the axle count's criterion
-    /// (`order_penalty`, N rows); `base` and no vibration when off, without a peak, when the
-    /// refit fails or does not pay for its amplitudes.
+    /// `fit(None)`, and when `on` the same fit with the bridge's vibration in its residual as a
+    /// nuisance (`fit(Some(vibration))`, the residual's dominant frequency in
+    /// `vibration_band_hz`, [`dominant_frequency`]) if that beats it by the axle count's
+    /// criterion (`order_penalty`, N rows); with the vibration kept, or `None` for none (off,
+    /// no peak, a failed refit or one that does not pay for its amplitudes). `None` when
+    /// `fit(None)` fails.
     fn with_vibration(
         &self,
         on: bool,
-        base: FitResult,
-        refit: impl FnOnce(Oscillation) -> Option<FitResult>,
-    ) -> (FitResult, Option<Oscillation>) {
+        fit: impl Fn(Option<Oscillation>) -> Option<FitResult>,
+    ) -> Option<(FitResult, Option<Oscillation>)> {
         let s = &self.settings;
+        let base = fit(None)?;
         if !on {
-            return (base, None);
+            return Some((base, None));
         }
         let band = (s.vibration_band_hz[0], s.vibration_band_hz[1]);
         let Some(freq_hz) = dominant_frequency(&base.residual, base.row_rate_hz, band) else {
-            return (base, None);
+            return Some((base, None));
         };
         let osc = Oscillation { freq_hz, envelope_terms: s.vibration_envelope_terms };
         // The vibration is a model term like an axle: it must pay for its amplitudes by the
         // axle count's criterion, or a residual without one (a missing axle's smooth bump
         // under white noise) lends it the axle's signal.
-        let r = refit(osc);
-        match r {
+        Some(match fit(Some(osc)) {
             Some(f) if f.criterion(s.order_penalty) < base.criterion(s.order_penalty) => {
                 (f, Some(osc))
             }
             _ => (base, None),
-        }
+        })
     }
 
     /// Whether every own axle of fit `f` is a possible axle: its load above
@@ -1578,11 +1572,10 @@ impl Identifier {
         let own = VehicleModel { free: true, speed_free: true, ..f.vehicles[0].clone() };
         let v_iso = own.v;
         let all = with_interferers(own, interferers);
-        let g = self.fit_signals(ctx, basis, proj, &all, v_iso, self.model(None))?;
-        let (g, _) = self.with_vibration(s.gauge_speed_vibration, g, |o| {
-            let model = Model { oscillation: Some(o), ..self.model(None) };
+        let (g, _) = self.with_vibration(s.gauge_speed_vibration, |oscillation| {
+            let model = Model { oscillation, ..self.model(None) };
             self.fit_signals(ctx, basis, proj, &all, v_iso, model)
-        });
+        })?;
         let v_gauge = g.vehicles[0].v;
         if s.at_speed_bound(v_gauge) {
             return None;

@@ -350,6 +350,10 @@ pub fn score<'a>(
     let mut used = vec![false; records.len()];
     let several = truth.len() > 1;
     let mut scores = Vec::with_capacity(truth.len());
+    let passages: Vec<f64> = records
+        .iter()
+        .map(|r| lanes.passage_s(r.lane, r.entry_time_s, r.speed_mps, r.accel_mps2))
+        .collect();
     for t in truth {
         let passage = lanes.passage_s(t.lane, t.entry_time_s, t.speed_mps, t.accel_mps2);
         let best = records
@@ -357,9 +361,8 @@ pub fn score<'a>(
             .enumerate()
             .filter(|(i, _)| !used[*i])
             .map(|(i, r)| {
-                let at = lanes.passage_s(r.lane, r.entry_time_s, r.speed_mps, r.accel_mps2);
-                let cost =
-                    (at - passage).abs() + if several && r.lane != t.lane { 10.0 } else { 0.0 };
+                let cost = (passages[i] - passage).abs()
+                    + if several && r.lane != t.lane { 10.0 } else { 0.0 };
                 (i, cost)
             })
             .filter(|(_, cost)| *cost < 2.0)
