@@ -8,8 +8,11 @@
 //! restarts it ([`crate::supervise::restart`]). The same thread samples every stage's memory
 //! (`VmRSS`, `VmHWM` in `/proc/<pid>/status`) every few seconds.
 //!
-//! At the end, each true vehicle is either *matched* (a vehicle record in its lane whose entry
-//! time is within 2 s, the `bwim eval` rule), *merged* (its front axle reaches the bridge
+//! At the end, each true vehicle is either *matched* (a vehicle record in its lane whose first
+//! axle passes the lane's gauges within 2 s of the vehicle's, the `bwim eval` rule of
+//! `bwim::eval::matching`: a record read fast or slow is extrapolated back to the entrance
+//! with its own speed, so its entry time is off where its passage at the gauges is not),
+//! *merged* (its front axle reaches the bridge
 //! while the axles of a record of its lane do: two vehicles read as one, its axles in that
 //! record), *in a gap* (its crossing overlaps a gap record's span, ± the detector's margins),
 //! or *missed* (so `vehicles_in = matched + merged + in_gap + missed` by construction; what
@@ -47,6 +50,7 @@ use serde_json::{Value, json};
 
 use super::run::{self, Plan, Source};
 use crate::supervise;
+use bwim::eval::matching::{LaneGeometry, MATCH_S};
 
 /// Options of `bwim soak`.
 #[derive(Debug, Clone, clap::Args)]
@@ -269,14 +273,27 @@ struct Books {
 /// after the record's first axle to this long after its last.
 const MERGE_SLACK_S: f64 = 0.5;
 
-/// Matches the true vehicles to the vehicle records (lane and entry within 2 s, each record
-/// once) and to the gap spans (a crossing overlapping a gap ± `margin_s`).
-fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin_s: f64) -> Books {
-    let mut vehicles: Vec<&VehicleRecord> = records
+/// Matches the true vehicles to the vehicle records (same lane, passages at the lane's gauges
+/// within [`MATCH_S`], the nearest, each record once) and to the gap spans (a crossing
+/// overlapping a gap ± `margin_s`).
+fn books(
+    truth: &[VehicleSpec],
+    lanes: &LaneGeometry,
+    length_m: f64,
+    records: &[VehicleRecord],
+    margin_s: f64,
+) -> Books {
+    let passage = |r: &VehicleRecord| lanes.passage_s(r.lane, r.t0_s, r.speed_m_s, r.accel_m_s2);
+    let mut vehicles: Vec<(f64, &VehicleRecord)> = records
         .iter()
         .filter(|r| r.flags & (vehicle_flags::GAP | vehicle_flags::EVENT_DONE) == 0)
+        .map(|r| {
+            // A record without a usable speed (NaN passage) is placed at its entry time.
+            let p = passage(r);
+            (if p.is_finite() { p } else { r.t0_s }, r)
+        })
         .collect();
-    vehicles.sort_by(|a, b| a.t0_s.total_cmp(&b.t0_s));
+    vehicles.sort_by(|a, b| a.0.total_cmp(&b.0));
     let gaps: Vec<(f64, f64)> = records
         .iter()
         .filter(|r| r.flags & vehicle_flags::GAP != 0)
@@ -285,12 +302,14 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
     let mut used = vec![false; vehicles.len()];
     let mut b = Books::default();
     for (k, t) in truth.iter().enumerate() {
-        let lo = vehicles.partition_point(|r| r.t0_s < t.entry_time_s - 2.0);
+        let at = lanes.passage_s(t.lane, t.entry_time_s, t.speed_mps, t.accel_mps2);
+        let at = if at.is_finite() { at } else { t.entry_time_s };
+        let lo = vehicles.partition_point(|(p, _)| *p < at - MATCH_S);
         let best = (lo..vehicles.len())
-            .take_while(|&i| vehicles[i].t0_s <= t.entry_time_s + 2.0)
-            .filter(|&i| !used[i] && vehicles[i].lane == t.lane)
+            .take_while(|&i| vehicles[i].0 <= at + MATCH_S)
+            .filter(|&i| !used[i] && vehicles[i].1.lane == t.lane)
             .min_by(|&i, &j| {
-                let d = |k: usize| (vehicles[k].t0_s - t.entry_time_s).abs();
+                let d = |k: usize| (vehicles[k].0 - at).abs();
                 d(i).total_cmp(&d(j))
             });
         if let Some(i) = best {
@@ -304,7 +323,7 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
                 && t.entry_time_s > r.t0_s + MERGE_SLACK_S
                 && t.entry_time_s <= r.t0_s + r.axle_times_s[n - 1] + MERGE_SLACK_S
         };
-        if vehicles.iter().any(inside) {
+        if vehicles.iter().any(|(_, r)| inside(r)) {
             b.merged += 1;
             continue;
         }
@@ -316,7 +335,7 @@ fn books(truth: &[VehicleSpec], length_m: f64, records: &[VehicleRecord], margin
         }
     }
     let phantoms: Vec<&VehicleRecord> =
-        vehicles.iter().zip(&used).filter(|(_, u)| !**u).map(|(r, _)| *r).collect();
+        vehicles.iter().zip(&used).filter(|(_, u)| !**u).map(|((_, r), _)| *r).collect();
     b.phantoms_unflagged = phantoms.iter().filter(|r| !vehicle_flags::is_doubtful(r.flags)).count();
     b.phantom_list = phantoms
         .iter()
@@ -428,7 +447,7 @@ pub fn run(args: &Args) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let shm_left = bwim_bus::leftovers::find(&prefix).len();
     let margin = site.detection.pre_trigger_s.max(site.detection.post_trigger_s) + 1.0;
-    let b = books(&truth, length_m, &report.seen.records, margin);
+    let b = books(&truth, &LaneGeometry::of(&site), length_m, &report.seen.records, margin);
     let figures = summary(args, &truth, &report, &chaos, &b, wall, shm_left);
     println!("{}", serde_json::to_string_pretty(&figures).context("serialising the figures")?);
     if let Some(path) = &args.json {
@@ -557,6 +576,11 @@ mod tests {
         r
     }
 
+    /// The built-in site's two lanes, matched at their entrances.
+    fn at_entrance() -> LaneGeometry {
+        LaneGeometry::centres(&[2.125, 6.375])
+    }
+
     /// matched, merged, in gap, missed, phantoms.
     fn counts(b: &Books) -> (usize, usize, usize, usize, usize) {
         (b.matched, b.merged, b.in_gap, b.missed_ids.len(), b.phantom_list.len())
@@ -596,7 +620,7 @@ mod tests {
             record(45.0, 0, vehicle_flags::GAP, 48.0),
             record(300.0, 0, vehicle_flags::EVENT_DONE, 0.0),
         ];
-        let b = books(&truth, 30.0, &records, 3.0);
+        let b = books(&truth, &at_entrance(), 30.0, &records, 3.0);
         assert_eq!(counts(&b), (3, 0, 1, 1, 1));
         assert_eq!(b.missed_ids, [3]);
         assert_eq!(b.phantom_list[0]["t0_s"], 199.5);
@@ -605,7 +629,7 @@ mod tests {
         // A phantom with a doubt bit (a poor fit) is a flagged one.
         let mut flagged = records.to_vec();
         flagged[2].flags = vehicle_flags::POOR_FIT;
-        let b = books(&truth, 30.0, &flagged, 3.0);
+        let b = books(&truth, &at_entrance(), 30.0, &flagged, 3.0);
         assert_eq!((b.phantom_list.len(), b.phantoms_unflagged), (1, 0));
     }
 
@@ -616,8 +640,29 @@ mod tests {
         // are not in it.
         let truth = [spec(10.0, 1), spec(10.9, 1), spec(13.0, 1), spec(10.9, 2)];
         let records = [axles(10.0, 1, &[0.0, 0.3, 0.6, 0.9, 1.1, 1.3])];
-        let b = books(&truth, 30.0, &records, 3.0);
+        let b = books(&truth, &at_entrance(), 30.0, &records, 3.0);
         assert_eq!(counts(&b), (1, 1, 0, 2, 0));
         assert_eq!(b.missed_ids, [2, 3]);
+    }
+
+    #[test]
+    fn records_are_matched_where_the_gauges_see_them() {
+        // Lane 1's gauges 11 m from its entrance. The truck enters at 10 s at 20 m/s and
+        // passes them at 10.55 s. Its record, read at 16 m/s, passes them at 10.56 s, so its
+        // entry extrapolated back comes 0.13 s early; a slow phantom entering 0.01 s from the
+        // truck passes the gauges 0.54 s late.
+        let lanes = LaneGeometry { centres_m: vec![2.125, 6.375], sections_m: vec![(1, 11.0)] };
+        let truth = [spec(10.0, 1)];
+        let mut truck = record(10.56 - 11.0 / 16.0, 1, 0, 0.0);
+        truck.speed_m_s = 16.0;
+        let mut phantom = record(9.99, 1, 0, 0.0);
+        phantom.speed_m_s = 10.0;
+        let records = [phantom, truck];
+        let b = books(&truth, &lanes, 30.0, &records, 3.0);
+        assert_eq!(counts(&b), (1, 0, 0, 0, 1));
+        assert_eq!(b.phantom_list[0]["t0_s"], 9.99, "the phantom is the one left over");
+        // Matched at the entrance instead, the phantom takes the truck's place.
+        let b = books(&truth, &at_entrance(), 30.0, &records, 3.0);
+        assert_eq!(b.phantom_list[0]["t0_s"], truck.t0_s);
     }
 }

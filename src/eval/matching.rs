@@ -14,6 +14,10 @@
 
 use bwim_site::{Direction, Site};
 
+/// Largest difference (s) between a record's passage at its lane's instrumented section and
+/// its true vehicle's for the two to be matched (`bwim eval`, `bwim soak`).
+pub const MATCH_S: f64 = 2.0;
+
 /// The lanes' centres and instrumented sections, for matching records to true vehicles.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LaneGeometry {

@@ -18,7 +18,7 @@ use bwim_stages::process::{ClassTable, class_code, class_table};
 use serde::Serialize;
 
 use crate::eval::cases::{Loading, Scenario};
-use crate::eval::matching::LaneGeometry;
+use crate::eval::matching::{LaneGeometry, MATCH_S};
 use crate::pipeline::Pipeline;
 use crate::record::VehicleRecord;
 
@@ -365,7 +365,7 @@ pub fn score<'a>(
                     + if several && r.lane != t.lane { 10.0 } else { 0.0 };
                 (i, cost)
             })
-            .filter(|(_, cost)| *cost < 2.0)
+            .filter(|(_, cost)| *cost < MATCH_S)
             .min_by(|x, y| x.1.total_cmp(&y.1));
         let groups = t.group_equivalents();
         let spacings_true = t.group_spacings_m();
