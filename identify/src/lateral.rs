@@ -79,26 +79,47 @@ pub fn station_rss(
             }
         }
     };
-    let mut a = DMatrix::<f64>::zeros(n_rows, n_cols);
+    // The own and the other vehicles' columns; each channel's baseline indicator column is
+    // not stored: its products are sums over the channel's rows (and its own Gram entry the
+    // row count), so `a` holds the vehicles' columns only.
+    let nt = times.len();
+    let n_veh = n_own + n_other;
+    let mut a = DMatrix::<f64>::zeros(n_rows, n_veh);
     let mut col = n_own;
     for o in others {
         fill(&mut a, col, o.model, o.s_ref, o.lines);
         col += o.model.taus.len();
     }
-    for c in 0..nch {
-        for r in 0..times.len() {
-            a[(c * times.len() + r, col + c)] = 1.0;
+    // X^T [interferers | baselines] for vehicle columns X (n_rows × k): k × (n_other + nch).
+    let against_fixed = |x: nalgebra::DMatrixView<'_, f64>,
+                         ints: nalgebra::DMatrixView<'_, f64>| {
+        let mut out = DMatrix::<f64>::zeros(x.ncols(), n_other + nch);
+        out.columns_mut(0, n_other).copy_from(&x.tr_mul(&ints));
+        for i in 0..x.ncols() {
+            let column = x.column(i);
+            for c in 0..nch {
+                out[(i, n_other + c)] = column.rows(c * nt, nt).sum();
+            }
         }
-    }
+        out
+    };
     let yy = y.norm_squared();
     // The other vehicles' and the baselines' columns are the same at every station: their
     // Gram block and right-hand side are formed once; per station only the vehicle's own.
-    let fixed = a.columns(n_own, n_cols - n_own);
-    let (g_ff, fy) = (fixed.tr_mul(&fixed), fixed.tr_mul(&y));
+    let ints = a.columns(n_own, n_other);
+    let g_if = against_fixed(ints, ints);
     let mut g = DMatrix::<f64>::zeros(n_cols, n_cols);
-    g.view_mut((n_own, n_own), (n_cols - n_own, n_cols - n_own)).copy_from(&g_ff);
+    g.view_mut((n_own, n_own), (n_other, n_other + nch)).copy_from(&g_if);
+    g.view_mut((n_own + n_other, n_own), (nch, n_other))
+        .copy_from(&g_if.columns(n_other, nch).transpose());
+    for c in 0..nch {
+        g[(n_veh + c, n_veh + c)] = nt as f64;
+    }
     let mut aty = DVector::<f64>::zeros(n_cols);
-    aty.rows_mut(n_own, n_cols - n_own).copy_from(&fy);
+    aty.rows_mut(n_own, n_other).copy_from(&ints.tr_mul(&y));
+    for c in 0..nch {
+        aty[n_veh + c] = y.rows(c * nt, nt).sum();
+    }
     let mut out = Vec::with_capacity(stations.len());
     for lines in stations {
         if lines.len() != nch {
@@ -106,8 +127,7 @@ pub fn station_rss(
         }
         fill(&mut a, 0, own.0, own.1, lines);
         let own_cols = a.columns(0, n_own);
-        let fixed = a.columns(n_own, n_cols - n_own);
-        let g_of = own_cols.tr_mul(&fixed);
+        let g_of = against_fixed(own_cols, a.columns(n_own, n_other));
         g.view_mut((0, 0), (n_own, n_own)).copy_from(&own_cols.tr_mul(&own_cols));
         g.view_mut((0, n_own), (n_own, n_cols - n_own)).copy_from(&g_of);
         g.view_mut((n_own, 0), (n_cols - n_own, n_own)).copy_from(&g_of.transpose());
@@ -207,5 +227,63 @@ mod tests {
             station_rss(&refs, fs, (0, n, 2), (&veh, 10.0), &[&st_a, &st_b], &[]).expect("rss");
         assert!(rss[1] < 1e-9 * rss[0], "{rss:?}");
         assert!(rss[0] > 1.0, "{rss:?}");
+    }
+
+    /// With another vehicle of other lines beside it and strains that no station explains
+    /// exactly, each station's RSS is that of the dense least-squares fit of every column
+    /// (own axles, the other's axles, one baseline per channel) solved by SVD.
+    #[test]
+    fn each_stations_residual_is_that_of_the_dense_least_squares_fit() {
+        let tri = |peak: f64, len: f64| {
+            Pwl::from_points(vec![(0.0, 0.0), (0.5 * len, peak), (len, 0.0)]).expect("a line")
+        };
+        let stations = [[tri(1.0, 20.0), tri(0.2, 20.0)], [tri(0.7, 20.0), tri(0.5, 20.0)]];
+        let other_lines = [tri(0.3, 20.0), tri(0.9, 20.0)];
+        let veh = VehicleModel::fixed(20.0, vec![1.0, 1.3]);
+        let other = VehicleModel::fixed(15.0, vec![1.4, 1.7, 1.8]);
+        let (fs, n, step, s_ref) = (100.0, 300, 3, 10.0);
+        // Strains of loads that no station's columns span, with a pseudo-random ripple.
+        let data: Vec<Vec<f64>> = (0..2)
+            .map(|c| {
+                (0..n)
+                    .map(|t| {
+                        let tt = t as f64 / fs;
+                        let bump = (-((tt - 1.6) / 0.3).powi(2)).exp() * (3.0 + c as f64);
+                        bump + 0.05 * ((t * 7919 + c * 104729) % 97) as f64 / 97.0
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = data.iter().map(Vec::as_slice).collect();
+        let others = [LateralVehicle { model: &other, s_ref, lines: &other_lines }];
+        let st: Vec<&[Pwl]> = stations.iter().map(|l| l.as_slice()).collect();
+        let rss = station_rss(&refs, fs, (0, n, step), (&veh, s_ref), &st, &others).expect("rss");
+        let times: Vec<usize> = (0..n).step_by(step).collect();
+        let nt = times.len();
+        for (k, lines) in stations.iter().enumerate() {
+            let mut a = DMatrix::<f64>::zeros(2 * nt, 2 + 3 + 2);
+            let y = DVector::from_fn(2 * nt, |r, _| data[r / nt][times[r % nt]]);
+            for c in 0..2 {
+                for (r, &t) in times.iter().enumerate() {
+                    let tt = t as f64 / fs;
+                    for (i, tau) in veh.taus.iter().enumerate() {
+                        a[(c * nt + r, i)] = lines[c].eval(s_ref + veh.v * (tt - tau)).0;
+                    }
+                    for (i, tau) in other.taus.iter().enumerate() {
+                        let line = &other_lines[c];
+                        a[(c * nt + r, 2 + i)] = line.eval(s_ref + other.v * (tt - tau)).0;
+                    }
+                    a[(c * nt + r, 5 + c)] = 1.0;
+                }
+            }
+            let x = a.clone().svd(true, true).solve(&y, 1e-12).expect("a solution");
+            let want = (y - a * x).norm_squared();
+            assert!(
+                (rss[k] - want).abs() < 1e-9 * want.max(1.0),
+                "station {k}: {} vs {want}",
+                rss[k]
+            );
+            assert!(want > 1e-3, "the strains are not explained exactly: {want}");
+        }
     }
 }
