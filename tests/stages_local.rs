@@ -339,3 +339,66 @@ fn a_weightless_vehicle_beside_a_truck_is_dropped_as_its_echo() {
     assert!(g.gvw_kn.abs() < 1e-9, "{g:?}");
     assert_eq!((all.echoes, ghosted.echoes), (0, 0));
 }
+
+/// The event of one 3-axle truck in lane 1 at `y_m` from the left kerb, 20 m/s (seed 5).
+fn truck_at(site: &Site, bridge: &BridgeModel, y_m: f64) -> (bwim_bus::EventHeader, Vec<f32>) {
+    let spec = VehicleSpec {
+        id: 1,
+        truck: bwim_sim::vehicle::TruckKind::ThreeAxle,
+        lane: 1,
+        lateral_y_m: y_m,
+        speed_mps: 20.0,
+        accel_mps2: 0.0,
+        entry_time_s: 6.0,
+    };
+    let settings = SimSettings {
+        seed: 5,
+        noise: bwim_sim::measure::NoiseLevel::AbsoluteMicrostrain(0.5),
+        ..SimSettings::default()
+    };
+    let end_s = spec.time_at_m(bridge.length_m() + spec.truck.model().length_m()).expect("exit")
+        + settings.tail_s;
+    let mut sim = Simulation::new(bridge, site, std::iter::once(spec), &settings).expect("sim");
+    let mut samples = vec![0.0f32; (end_s * sim.fs_hz()).ceil() as usize * sim.channels()];
+    sim.next_block(&mut samples).expect("simulate");
+    let mut detector = bwim_filter::EventDetector::new(site).expect("detector");
+    let mut events = Vec::new();
+    detector.push_block(0, &samples, &mut events).expect("detect");
+    detector.flush(&mut events);
+    let event = events.iter().find(|e| e.len > 0).expect("an event");
+    bwim_stages::process::EventStages::new(site).expect("stages").wire_event(event)
+}
+
+/// A truck whose strain across the girders fits no lateral position among its lane's
+/// stations (lane 1's reach from 1.0 m; the truck hugs the kerb at 0.92 m, its wheel 2 cm
+/// from it) is flagged `LATERAL_UNPLACED` by the identify step, and `lateral_unplaced` (so
+/// doubtful) by the weigh step; at the lane's centre it is placed and not flagged.
+#[test]
+fn a_vehicle_placed_nowhere_in_its_lane_is_flagged() {
+    use bwim_bus::axle_flags;
+    use bwim_stages::event_window::EventView;
+    use bwim_stages::process::{IdentifyStep, WeighStep};
+    let (site, bridge) = site();
+    let identify = IdentifyStep::new(&site).expect("identify");
+    let weigh = WeighStep::new(&site).expect("weigh");
+    for (y, unplaced) in [(2.125, false), (0.92, true)] {
+        let (h, data) = truck_at(&site, &bridge, y);
+        let view = EventView::new(&h, &data, site.channels.len()).expect("view");
+        let (mut axles, err) = identify.axles(&view);
+        assert!(err.is_none(), "{err:?}");
+        let trucks: Vec<_> = axles.iter().filter(|a| bwim_stages::convert::is_vehicle(a)).collect();
+        assert_eq!(trucks.len(), 1, "y {y}: {axles:?}");
+        let truck = trucks[0];
+        assert_eq!(truck.lane, 1);
+        let bit = truck.flags & axle_flags::LATERAL_UNPLACED != 0;
+        assert_eq!(bit, unplaced, "y {y}: flags {:#b}", truck.flags);
+        let placed = bwim_stages::convert::lateral_y_m(&truck.quality);
+        assert_eq!(placed.is_none(), unplaced, "y {y}: placed at {placed:?}");
+        let weighed = weigh.weigh(&weigh.prepare(&view), &mut axles);
+        let text = weighed
+            .records
+            .iter()
+            .any(|r| r.flags.iter().any(|f| f.starts_with("lateral_unplaced")));
+        assert_eq!(text, unplaced, "y {y}: {:?}", weighed.records);
+    }
+}

@@ -62,6 +62,15 @@ const COINCIDENT_M: f64 = 0.1;
 /// Most times the final fits are redone after [`Identifier::join_cut_vehicles`] joined two.
 const MAX_JOIN_ROUNDS: usize = 2;
 
+/// A vehicle's lateral estimate ([`Identifier::lateral_position`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Placement {
+    /// Between the lane's stations: m from the left kerb.
+    At(f64),
+    /// The residual is smallest at the first or last station ([`lateral::minimum`]).
+    Unplaced,
+}
+
 /// Per-chain context prepared once per site.
 /// The samples a fit uses: window samples `from..to`, averaged in blocks of `block`.
 #[derive(Debug, Clone, Copy)]
@@ -411,13 +420,17 @@ impl Identifier {
             // Lateral positions: a vehicle off its lane's centre is fitted again (same axles)
             // with its chain's lines interpolated to where it drives.
             let mut lateral_y = vec![None; lane_vehicles.len()];
+            let mut unplaced = vec![false; lane_vehicles.len()];
             let mut bases: Vec<Option<Bases>> = vec![None; lane_vehicles.len()];
             for k in 0..lane_vehicles.len() {
-                let Some(y) = self.lateral_position(window, k, &lane_vehicles, &results) else {
-                    continue;
-                };
-                lateral_y[k] = Some(y);
-                bases[k] = self.lateral_bases(lane_vehicles[k].chain, y);
+                match self.lateral_position(window, k, &lane_vehicles, &results) {
+                    Some(Placement::At(y)) => {
+                        lateral_y[k] = Some(y);
+                        bases[k] = self.lateral_bases(lane_vehicles[k].chain, y);
+                    }
+                    Some(Placement::Unplaced) => unplaced[k] = true,
+                    None => {}
+                }
             }
             for (k, lv) in lane_vehicles.iter().enumerate() {
                 let (Some(b), Some((f, _, interferers))) = (&bases[k], &results[k]) else {
@@ -469,6 +482,7 @@ impl Identifier {
                         }
                         let mut v = v;
                         v.quality.lateral_y_m = lateral_y[k];
+                        v.quality.lateral_unplaced = unplaced[k];
                         out.push(v);
                     }
                 }
@@ -529,17 +543,17 @@ impl Identifier {
         Some((iso, gauge))
     }
 
-    /// Lateral position (m from the left kerb) of lane vehicle `k` ([`crate::lateral`]): its
-    /// fitted axles on each station's lines of the lateral channels, every other fitted
-    /// vehicle of the window on its lane's centre lines. `None` without stations, without a
-    /// fit, or when the estimate fails.
+    /// Lateral position of lane vehicle `k` ([`crate::lateral`]): its fitted axles on each
+    /// station's lines of the lateral channels, every other fitted vehicle of the window on
+    /// its lane's centre lines. `None` (not estimated) without stations, without a fit, or
+    /// when the rows are too few or the normal equations singular.
     fn lateral_position(
         &self,
         window: &Window,
         k: usize,
         lvs: &[LaneVehicle],
         results: &[Option<Kept>],
-    ) -> Option<f64> {
+    ) -> Option<Placement> {
         let ctx = &self.chains[lvs[k].chain];
         let lat = ctx.lateral.as_ref()?;
         let own = &results[k].as_ref()?.0.vehicles[0];
@@ -585,7 +599,7 @@ impl Identifier {
             &stations,
             &others,
         )?;
-        lateral::minimum(&lat.ys, &rss)
+        Some(lateral::minimum(&lat.ys, &rss).map_or(Placement::Unplaced, Placement::At))
     }
 
     /// Joins two vehicles of one chain that the final fits left overlapping (the first axle
@@ -1855,6 +1869,7 @@ impl Identifier {
             cross_lane_ratio: lv.cross_ratio,
             echo_of_lane: None,
             lateral_y_m: None,
+            lateral_unplaced: false,
         };
         VehicleAxles {
             lane: ctx.chain.lane,

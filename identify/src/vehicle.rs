@@ -33,6 +33,11 @@ pub struct Quality {
     /// at the lane's lateral stations (`identify.lateral_stations`); `None` where not
     /// estimated.
     pub lateral_y_m: Option<f64>,
+    /// The lateral estimate ran and the model's residual was smallest at the lane's first or
+    /// last station: no position of the lane explains how the vehicle's strain is shared
+    /// across the girders (a part of another lane's vehicle read on this lane, vehicles read
+    /// as one, or a vehicle beyond the stations' reach). `lateral_y_m` is then `None`.
+    pub lateral_unplaced: bool,
 }
 
 /// One identified vehicle.

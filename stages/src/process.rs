@@ -100,6 +100,9 @@ impl IdentifyStep {
                     if v.quality.echo_of_lane.is_some() {
                         r.flags |= axle_flags::ECHO_SUSPECT;
                     }
+                    if v.quality.lateral_unplaced {
+                        r.flags |= axle_flags::LATERAL_UNPLACED;
+                    }
                 }
                 (recs, None)
             }
@@ -441,6 +444,14 @@ impl WeighStep {
                         "echo_suspect: every axle passes with an axle of another lane's vehicle \
                          and reads far weaker (that vehicle's strain on this lane's girder, or a \
                          light vehicle beside it)"
+                            .to_string(),
+                    );
+                }
+                if a.flags & axle_flags::LATERAL_UNPLACED != 0 {
+                    flags.push(
+                        "lateral_unplaced: no lateral position in the lane explains how the \
+                         vehicle's strain is shared across the girders (part of another lane's \
+                         vehicle, vehicles read as one, or a vehicle beyond the lane's stations)"
                             .to_string(),
                     );
                 }

@@ -40,6 +40,11 @@ pub mod axle_flags {
     /// far weaker than that axle on its own chain (below `identify.cross_lane_ratio` of it):
     /// the record may be that vehicle's strain on this lane's girder, not a vehicle.
     pub const ECHO_SUSPECT: u32 = 1 << 9;
+    /// The lateral estimate found no position within the lane's stations that explains how
+    /// the vehicle's strain is shared across the girders (its residual smallest at the first
+    /// or last station): a part of another lane's vehicle, vehicles read as one, or a vehicle
+    /// beyond the stations' reach.
+    pub const LATERAL_UNPLACED: u32 = 1 << 10;
 }
 
 /// Quality figures of an identification.
