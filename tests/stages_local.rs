@@ -187,10 +187,14 @@ fn stage_threads_give_the_pipelines_records() {
 
 /// The first event of one simulated truck (seed 3), as the filter stage publishes it.
 fn one_truck_event(site: &Site, bridge: &BridgeModel) -> (bwim_bus::EventHeader, Vec<f32>) {
-    let samples = simulate(site, bridge, 1, 3);
+    first_event(site, &simulate(site, bridge, 1, 3))
+}
+
+/// The first event of a simulated stream, as the filter stage publishes it.
+fn first_event(site: &Site, samples: &[f32]) -> (bwim_bus::EventHeader, Vec<f32>) {
     let mut detector = bwim_filter::EventDetector::new(site).expect("detector");
     let mut events = Vec::new();
-    detector.push_block(0, &samples, &mut events).expect("detect");
+    detector.push_block(0, samples, &mut events).expect("detect");
     detector.flush(&mut events);
     let event = events.iter().find(|e| e.len > 0).expect("an event");
     bwim_stages::process::EventStages::new(site).expect("stages").wire_event(event)
@@ -361,12 +365,7 @@ fn truck_at(site: &Site, bridge: &BridgeModel, y_m: f64) -> (bwim_bus::EventHead
     let mut sim = Simulation::new(bridge, site, std::iter::once(spec), &settings).expect("sim");
     let mut samples = vec![0.0f32; (end_s * sim.fs_hz()).ceil() as usize * sim.channels()];
     sim.next_block(&mut samples).expect("simulate");
-    let mut detector = bwim_filter::EventDetector::new(site).expect("detector");
-    let mut events = Vec::new();
-    detector.push_block(0, &samples, &mut events).expect("detect");
-    detector.flush(&mut events);
-    let event = events.iter().find(|e| e.len > 0).expect("an event");
-    bwim_stages::process::EventStages::new(site).expect("stages").wire_event(event)
+    first_event(site, &samples)
 }
 
 /// A truck whose strain across the girders fits no lateral position among its lane's
