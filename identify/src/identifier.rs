@@ -71,7 +71,6 @@ enum Placement {
     Unplaced,
 }
 
-/// Per-chain context prepared once per site.
 /// The samples a fit uses: window samples `from..to`, averaged in blocks of `block`.
 #[derive(Debug, Clone, Copy)]
 struct Rows {
@@ -93,6 +92,7 @@ struct Model {
     oscillation: Option<Oscillation>,
 }
 
+/// Per-chain context prepared once per site.
 struct ChainCtx {
     chain: Chain,
     iso_basis: FitBasis,

@@ -797,9 +797,23 @@ fn supervise_processes(
         sup.restart_on_crash(&stages, policy, respawn_hook(plan, progress));
         // The raw service keeps no history: a source that can wait (a file, or the simulator
         // flat out) is paused while the filter restarts rather than run on into the dead
-        // filter's queue. A live source keeps streaming (its samples are lost either way).
+        // filter's queue. The event and axles services keep the last 32 / 64 for a restarted
+        // identify or weigh, so while one of those restarts every stage upstream of it is
+        // paused too: flat out, the filter would otherwise work through its buffered raw
+        // blocks (up to 512, some 1,000 s of traffic) and publish past what the history holds
+        // (a 24 h soak lost 120 and 60 events to one identify kill, pausing the source alone).
+        // A live source keeps streaming (its samples are lost either way, or reported as gaps).
         if plan.source.can_wait(plan.speed) {
-            sup.pause_while_restarting("filter", plan.source.stage());
+            let order = ["filter", "identify", "weigh"];
+            for (k, crashed) in order.iter().enumerate() {
+                if !stages.contains(crashed) {
+                    continue;
+                }
+                sup.pause_while_restarting(crashed, plan.source.stage());
+                for upstream in order[..k].iter().filter(|s| stages.contains(s)) {
+                    sup.pause_while_restarting(crashed, upstream);
+                }
+            }
         }
     }
     let weigh_idx = consumers.iter().position(|c| c.stage == "weigh").map(|i| ids[i]);

@@ -33,7 +33,7 @@
 //!
 //! The acquire simulator writes the raw log (in the run directory, removed at the end unless
 //! `--keep-raw-log`): a restarted filter reads from it what its killed predecessor had not
-//! searched. Flat out (`--speed 0`) the source is paused while the filter restarts.
+//! searched. Flat out (`--speed 0`) the source is paused while a stage restarts.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
