@@ -34,16 +34,27 @@ fn site() -> (Site, BridgeModel) {
 
 /// `n` vehicles of seeded random traffic, simulated to the end (as `bwim-acquire sim`).
 fn simulate(site: &Site, bridge: &BridgeModel, n: usize, seed: u64) -> Vec<f32> {
-    let settings = SimSettings {
-        seed,
-        noise: bwim_sim::measure::NoiseLevel::AbsoluteMicrostrain(0.5),
-        ..SimSettings::default()
-    };
     let lanes: Vec<(u32, f64)> = site.lanes.iter().map(|l| (l.id, l.centre_y_m)).collect();
     let vehicles: Vec<VehicleSpec> = TrafficGenerator::new(TrafficConfig::default(), &lanes, seed)
         .expect("traffic")
         .take(n)
         .collect();
+    simulate_vehicles(site, bridge, vehicles, seed)
+}
+
+/// `vehicles` simulated to the last one's exit and the simulator's tail, noise 0.5 µε (seed
+/// `seed`).
+fn simulate_vehicles(
+    site: &Site,
+    bridge: &BridgeModel,
+    vehicles: Vec<VehicleSpec>,
+    seed: u64,
+) -> Vec<f32> {
+    let settings = SimSettings {
+        seed,
+        noise: bwim_sim::measure::NoiseLevel::AbsoluteMicrostrain(0.5),
+        ..SimSettings::default()
+    };
     let end_s = vehicles
         .iter()
         .filter_map(|v| v.time_at_m(bridge.length_m() + v.truck.model().length_m()))
@@ -355,17 +366,7 @@ fn truck_at(site: &Site, bridge: &BridgeModel, y_m: f64) -> (bwim_bus::EventHead
         accel_mps2: 0.0,
         entry_time_s: 6.0,
     };
-    let settings = SimSettings {
-        seed: 5,
-        noise: bwim_sim::measure::NoiseLevel::AbsoluteMicrostrain(0.5),
-        ..SimSettings::default()
-    };
-    let end_s = spec.time_at_m(bridge.length_m() + spec.truck.model().length_m()).expect("exit")
-        + settings.tail_s;
-    let mut sim = Simulation::new(bridge, site, std::iter::once(spec), &settings).expect("sim");
-    let mut samples = vec![0.0f32; (end_s * sim.fs_hz()).ceil() as usize * sim.channels()];
-    sim.next_block(&mut samples).expect("simulate");
-    first_event(site, &samples)
+    first_event(site, &simulate_vehicles(site, bridge, vec![spec], 5))
 }
 
 /// A truck whose strain across the girders fits no lateral position among its lane's

@@ -21,9 +21,10 @@
 //!    another) is judged by its own criterion (`group_split_penalty`, over the effective rows
 //!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]); a split, and every
 //!    axle the matched filter adds (`add_axle_speed_held`), is judged with the speed held at
-//!    the fit's and refitted with it free once accepted. A split whose refit moves a sub-axle beyond the VSSB resolution
-//!    is a new position (`split_new_position`: the axle-count criterion over the effective
-//!    rows, or beyond the vehicle's ends the outer-axle test's on the gauges). A group's fitted
+//!    the fit's and refitted with it free once accepted. A split whose refit moves a sub-axle
+//!    beyond the VSSB resolution is a new position (`split_new_position`: the axle-count
+//!    criterion over the effective rows, or beyond the vehicle's ends the outer-axle test's on
+//!    the gauges). A group's fitted
 //!    axles are reported one by one when they are plausible (spacing, load share:
 //!    `Identifier::plausible_group`), else as one position at its Eq. 17 place.
 //!    With `IsolatedThenGlobal`, the speed and times are then refined on the chain's global
@@ -1097,6 +1098,10 @@ impl Identifier {
             let all = with_interferers(own.clone(), &interferers);
             self.fit_iso_crop(ci, run, &all, own.v, crop)
         };
+        // A fit judged with the speed held (a split, an added axle), refitted with it free.
+        let refit_free = |judged: &FitResult| {
+            fit(&VehicleModel { speed_free: true, ..judged.vehicles[0].clone() })
+        };
         let mut best = fit(&own)?;
         // Prune: non-physical axles first, then insignificant ones by the criterion.
         loop {
@@ -1186,9 +1191,9 @@ impl Identifier {
                 break;
             };
             if hold {
+                // Free for the later steps also when the free refit fails or is implausible.
                 judged.vehicles[0].speed_free = true;
-                judged =
-                    fit(&judged.vehicles[0]).filter(|f| self.plausible_axles(f)).unwrap_or(judged);
+                judged = refit_free(&judged).filter(|f| self.plausible_axles(f)).unwrap_or(judged);
             }
             best = judged;
         }
@@ -1210,9 +1215,7 @@ impl Identifier {
                         if !self.split_wins(&judged, &best) {
                             continue;
                         }
-                        let mut free = judged.vehicles[0].clone();
-                        free.speed_free = true;
-                        let Some(f) = fit(&free) else { continue };
+                        let Some(f) = refit_free(&judged) else { continue };
                         let m2 = group_members(&f.vehicles[0], res);
                         let fv = &f.vehicles[0];
                         let total: f64 =

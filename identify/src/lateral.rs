@@ -54,10 +54,11 @@ pub fn station_rss(
     let nch = data.len();
     let step = step.max(1);
     let times: Vec<usize> = (from..to.min(data.first()?.len())).step_by(step).collect();
+    let nt = times.len();
     let n_own = own.0.taus.len();
     let n_other: usize = others.iter().map(|o| o.model.taus.len()).sum();
     let n_cols = n_own + n_other + nch;
-    let n_rows = times.len() * nch;
+    let n_rows = nt * nch;
     if n_own == 0 || n_rows <= n_cols {
         return None;
     }
@@ -74,7 +75,7 @@ pub fn station_rss(
                 let mut hint = 0;
                 for (r, &t) in times.iter().enumerate() {
                     let s = s_ref + motion.travel(t as f64 / fs - tau);
-                    a[(c * times.len() + r, col + i)] = line.eval_sweep(s, &mut hint).0;
+                    a[(c * nt + r, col + i)] = line.eval_sweep(s, &mut hint).0;
                 }
             }
         }
@@ -82,7 +83,6 @@ pub fn station_rss(
     // The own and the other vehicles' columns; each channel's baseline indicator column is
     // not stored: its products are sums over the channel's rows (and its own Gram entry the
     // row count), so `a` holds the vehicles' columns only.
-    let nt = times.len();
     let n_veh = n_own + n_other;
     let mut a = DMatrix::<f64>::zeros(n_rows, n_veh);
     let mut col = n_own;

@@ -804,14 +804,16 @@ fn supervise_processes(
         // (a 24 h soak lost 120 and 60 events to one identify kill, pausing the source alone).
         // A live source keeps streaming (its samples are lost either way, or reported as gaps).
         if plan.source.can_wait(plan.speed) {
-            let order = ["filter", "identify", "weigh"];
-            for (k, crashed) in order.iter().enumerate() {
-                if !stages.contains(crashed) {
-                    continue;
-                }
-                sup.pause_while_restarting(crashed, plan.source.stage());
-                for upstream in order[..k].iter().filter(|s| stages.contains(s)) {
-                    sup.pause_while_restarting(crashed, upstream);
+            // The restarted stages in pipeline order: each pauses the source and those before it.
+            let restarted: Vec<&str> = ["filter", "identify", "weigh"]
+                .into_iter()
+                .filter(|s| stages.contains(s))
+                .collect();
+            for (k, crashed) in restarted.iter().enumerate() {
+                for paused in
+                    std::iter::once(plan.source.stage()).chain(restarted[..k].iter().copied())
+                {
+                    sup.pause_while_restarting(crashed, paused);
                 }
             }
         }

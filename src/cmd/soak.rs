@@ -12,9 +12,8 @@
 //! axle passes the lane's gauges within 2 s of the vehicle's, the `bwim eval` rule of
 //! `bwim::eval::matching`: a record read fast or slow is extrapolated back to the entrance
 //! with its own speed, so its entry time is off where its passage at the gauges is not),
-//! *merged* (its front axle reaches the bridge
-//! while the axles of a record of its lane do: two vehicles read as one, its axles in that
-//! record), *in a gap* (its crossing overlaps a gap record's span, ± the detector's margins),
+//! *merged* (its front axle reaches the bridge while the axles of a record of its lane do:
+//! two vehicles read as one, its axles in that record), *in a gap* (its crossing overlaps a gap record's span, ± the detector's margins),
 //! or *missed* (so `vehicles_in = matched + merged + in_gap + missed` by construction; what
 //! counts is `missed` against a run of the same traffic without kills).
 //! Missed vehicles are the identification's misses (vehicles merged into a neighbour's event),
@@ -283,15 +282,16 @@ fn books(
     records: &[VehicleRecord],
     margin_s: f64,
 ) -> Books {
-    let passage = |r: &VehicleRecord| lanes.passage_s(r.lane, r.t0_s, r.speed_m_s, r.accel_m_s2);
+    // Passage at the lane's gauges; at the entry time for a record without a usable speed
+    // (or a vehicle that stops before the gauges), whose passage is NaN.
+    let at_gauges = |lane: u32, entry: f64, v: f64, a: f64| {
+        let p = lanes.passage_s(lane, entry, v, a);
+        if p.is_finite() { p } else { entry }
+    };
     let mut vehicles: Vec<(f64, &VehicleRecord)> = records
         .iter()
         .filter(|r| r.flags & (vehicle_flags::GAP | vehicle_flags::EVENT_DONE) == 0)
-        .map(|r| {
-            // A record without a usable speed (NaN passage) is placed at its entry time.
-            let p = passage(r);
-            (if p.is_finite() { p } else { r.t0_s }, r)
-        })
+        .map(|r| (at_gauges(r.lane, r.t0_s, r.speed_m_s, r.accel_m_s2), r))
         .collect();
     vehicles.sort_by(|a, b| a.0.total_cmp(&b.0));
     let gaps: Vec<(f64, f64)> = records
@@ -302,8 +302,7 @@ fn books(
     let mut used = vec![false; vehicles.len()];
     let mut b = Books::default();
     for (k, t) in truth.iter().enumerate() {
-        let at = lanes.passage_s(t.lane, t.entry_time_s, t.speed_mps, t.accel_mps2);
-        let at = if at.is_finite() { at } else { t.entry_time_s };
+        let at = at_gauges(t.lane, t.entry_time_s, t.speed_mps, t.accel_mps2);
         let lo = vehicles.partition_point(|(p, _)| *p < at - MATCH_S);
         let best = (lo..vehicles.len())
             .take_while(|&i| vehicles[i].0 <= at + MATCH_S)
