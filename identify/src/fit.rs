@@ -991,6 +991,91 @@ impl Problem<'_> {
     }
 }
 
+/// The fit with one more axle, as [`Problem::scan_added_axle`] gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AddedAxle {
+    /// Residual sum of squares with the axle.
+    pub rss: f64,
+    /// The added axle's mean load amplitude (as [`FitResult::amplitudes`]).
+    pub amplitude: f64,
+}
+
+impl Problem<'_> {
+    /// The fits of `vehicles` (all held: none free) with one more axle of vehicle `k` at each
+    /// passage time of `taus`, without refitting the rest: by Frisch–Waugh–Lovell, with Φ the
+    /// base fit's columns, r its residual and X the new axle's columns, the added axle's
+    /// coefficients are β = (XᵀP⊥X)⁻¹Xᵀr and RSS₊ = RSS − (Xᵀr)ᵀβ, P⊥X = X − Φ̃G⁻¹Φ̃ᵀX from
+    /// the base fit's Cholesky factor. Each candidate costs its own columns and their overlaps
+    /// with the base's, not a fit. `None` for a candidate whose columns vanish on the rows or
+    /// that the base's columns nearly span (the pivot test of the fit); the whole answer
+    /// `None` when the base fit fails or a vehicle is free. The base fit's own decisions
+    /// (columns it gives up) are kept, so a candidate's full fit ([`Self::fit`]) can differ
+    /// where it would have made others.
+    pub fn scan_added_axle(
+        &self,
+        vehicles: &[VehicleModel],
+        k: usize,
+        taus: &[f64],
+    ) -> Option<Vec<Option<AddedAxle>>> {
+        let veh = vehicles.get(k)?;
+        if vehicles.iter().any(|v| v.free) {
+            return None;
+        }
+        let fixed = self.fixed(vehicles);
+        let ev = self.evaluate(vehicles, &fixed)?;
+        let (n, pa) = (self.rows(), self.per_axle());
+        if self.n_lin(vehicles) + pa >= n {
+            return Some(vec![None; taus.len()]);
+        }
+        let l = ev.chol.l();
+        let dmax = (0..l.nrows()).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
+        let nmax = ev.cols.iter().map(|c| c.norm_squared().sqrt()).fold(0.0, f64::max);
+        let w = self.amp_weights();
+        let one = |tau: f64| -> Option<AddedAxle> {
+            let x = self.axle_columns(&veh.trajectory().axle(tau), tau, Derivs::None).cols;
+            let norms: Vec<f64> = x.iter().map(|c| c.norm_squared().sqrt()).collect();
+            // The columns the full fit would keep (it leaves out vanishing ones).
+            let q: Vec<usize> = (0..pa).filter(|&i| norms[i] > 1e-12 * nmax).collect();
+            if q.is_empty() {
+                return None;
+            }
+            let nq = q.len();
+            // Z = L⁻¹·Φ̃ᵀX̃ (unit columns), C = X̃ᵀX̃ − ZᵀZ = X̃ᵀP⊥X̃.
+            let mut p = DMatrix::<f64>::zeros(ev.cols.len(), nq);
+            for (c, col) in ev.cols.iter().enumerate() {
+                for (b, &i) in q.iter().enumerate() {
+                    p[(c, b)] = col.dot(&x[i]) * ev.scale[c] / norms[i];
+                }
+            }
+            let z = l.solve_lower_triangular(&p)?;
+            let mut cm = DMatrix::<f64>::zeros(nq, nq);
+            for a in 0..nq {
+                for b in 0..=a {
+                    let xx = x[q[a]].dot(&x[q[b]]) / (norms[q[a]] * norms[q[b]]);
+                    let v = xx - z.column(a).dot(&z.column(b));
+                    cm[(a, b)] = v;
+                    cm[(b, a)] = v;
+                }
+            }
+            let chol = cm.cholesky()?;
+            let lc = chol.l();
+            let dm = (0..nq).map(|i| lc[(i, i)].abs()).fold(dmax, f64::max);
+            if !(0..nq).all(|i| lc[(i, i)].abs() >= MIN_PIVOT * dm) {
+                return None;
+            }
+            let b = DVector::from_iterator(
+                nq,
+                q.iter().map(|&i| x[i].dot_dense(ev.resid.as_slice()) / norms[i]),
+            );
+            let beta = chol.solve(&b);
+            let rss = (ev.rss - b.dot(&beta)).max(0.0);
+            let amplitude = q.iter().zip(beta.iter()).map(|(&i, bi)| w[i] * bi / norms[i]).sum();
+            Some(AddedAxle { rss, amplitude })
+        };
+        Some(taus.iter().map(|&t| one(t)).collect())
+    }
+}
+
 /// Uniform cubic B-spline on [0, 4) and its derivative.
 fn cubic_bspline(x: f64) -> (f64, f64) {
     if !(0.0..4.0).contains(&x) {
@@ -1222,6 +1307,83 @@ mod tests {
         assert_eq!(with.n_params, 2 * (1 + 4) + 2 + 3);
         let without = problem(&data, &groups, fs, None).fit(&start).expect("fit without");
         assert!(without.rss > 1e-3 * without.tss, "rss {} of {}", without.rss, without.tss);
+    }
+
+    /// The one-axle updates of `scan_added_axle` against full fits with the axle added, on
+    /// data that no model holds exactly (three true axles, noise, a vibration): with two
+    /// amplitude groups and a load slope (two coefficients per group), on samples and on
+    /// block means, beside a held interferer; an axle beyond the rows vanishes.
+    #[test]
+    fn added_axle_updates_equal_the_full_fits() {
+        let r1 = Pwl::new(vec![8.0, 10.0, 12.0], vec![0.0, 1.0, 0.0]).expect("pwl");
+        let r2 = Pwl::new(vec![6.0, 10.0, 14.0], vec![0.0, 0.6, 0.0]).expect("pwl");
+        let groups = vec![vec![r1.clone(), r2.clone()], vec![r2, r1]];
+        let (fs, n) = (256.0, 512);
+        let v = 15.0;
+        let mut data = vec![vec![0.0; n]; 2];
+        let zero = vec![vec![0.0; n]; 2];
+        let p0 = problem(&zero, &groups, fs, None);
+        for (tau, load) in [(0.5, 3.0), (0.9, 5.0), (1.3, 2.0)] {
+            let c = p0.axle_columns(&AxleMotion::new(v, 0.0, tau, 0.0), tau, Derivs::None);
+            let col = c.cols[0].to_dense(2 * n);
+            for (j, sig) in data.iter_mut().enumerate() {
+                for (k, x) in sig.iter_mut().enumerate() {
+                    *x += load * col[j * n + k];
+                }
+            }
+        }
+        let mut seed = 7u64;
+        for (j, sig) in data.iter_mut().enumerate() {
+            for (k, x) in sig.iter_mut().enumerate() {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let t = k as f64 / fs;
+                *x += 0.05 * u
+                    + 0.1 * (1.0 + j as f64) * (2.0 * std::f64::consts::PI * 6.1 * t).cos();
+            }
+        }
+        let osc = Oscillation { freq_hz: 6.1, envelope_terms: 2 };
+        for (block, load_order) in [(1, 1), (4, 0)] {
+            let rows = n / block;
+            let means: Vec<Vec<f64>> = data
+                .iter()
+                .map(|x| {
+                    x.chunks_exact(block).map(|c| c.iter().sum::<f64>() / block as f64).collect()
+                })
+                .collect();
+            let p = Problem { block, load_order, ..problem(&means, &groups, fs, Some(osc)) };
+            let held =
+                vec![VehicleModel::fixed(v, vec![0.9, 1.3]), VehicleModel::fixed(21.0, vec![1.6])];
+            // Ahead, between, behind, on the interferer, and far beyond the window.
+            let taus = [0.2, 0.5, 0.7, 1.1, 1.6, 1.9, 40.0];
+            let scan = p.scan_added_axle(&held, 0, &taus).expect("scan");
+            assert!(scan[..6].iter().all(Option::is_some), "block {block}: {scan:?}");
+            assert_eq!(scan[6], None, "block {block}: an axle beyond the rows");
+            for (&t, got) in taus.iter().zip(&scan).take(6) {
+                let got = got.expect("candidate");
+                let mut veh = held.clone();
+                veh[0].taus.push(t);
+                veh[0].taus.sort_by(f64::total_cmp);
+                let k = veh[0].taus.iter().position(|x| *x == t).expect("the new axle");
+                let full = p.fit(&veh).expect("full fit");
+                assert_eq!(full.n, rows * 2);
+                let rel = (got.rss - full.rss).abs() / full.rss;
+                assert!(rel < 1e-9, "block {block}, τ {t}: RSS {} vs {}", got.rss, full.rss);
+                let a = full.amplitudes[0][k];
+                assert!(
+                    (got.amplitude - a).abs() < 1e-8 * a.abs().max(1.0),
+                    "block {block}, τ {t}: amplitude {} vs {a}",
+                    got.amplitude
+                );
+            }
+            // Against the base: no candidate is worse, and the true middle axle wins.
+            let base = p.fit(&held).expect("base").rss;
+            assert!(scan.iter().flatten().all(|f| f.rss <= base));
+            let best =
+                (0..6).min_by(|&a, &b| scan[a].expect("a").rss.total_cmp(&scan[b].expect("b").rss));
+            assert_eq!(best, Some(1), "block {block}: {scan:?}");
+            assert!(p.scan_added_axle(&[VehicleModel::free(v, vec![0.9])], 0, &taus).is_none());
+        }
     }
 
     #[test]

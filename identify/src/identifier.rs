@@ -993,6 +993,19 @@ impl Identifier {
         v_filter: f64,
         model: Model,
     ) -> Option<FitResult> {
+        self.with_problem((ctx, basis, proj), vehicles, v_filter, model, |p| p.fit(vehicles))
+    }
+
+    /// `then` on the fit problem of `vehicles` on the fit signals `proj` of `basis` (chain
+    /// `ctx`'s) with `model`: its rows, block means, low-pass and amplitude groups.
+    fn with_problem<R>(
+        &self,
+        (ctx, basis, proj): (&ChainCtx, &FitBasis, &[Vec<f64>]),
+        vehicles: &[VehicleModel],
+        v_filter: f64,
+        model: Model,
+        then: impl FnOnce(&Problem) -> Option<R>,
+    ) -> Option<R> {
         let Model { crop, spline, load_order, oscillation } = model;
         let s = &self.settings;
         let n = proj.first()?.len();
@@ -1067,7 +1080,7 @@ impl Identifier {
             max_iterations: s.fit_max_iterations,
             rel_tolerance: s.fit_rel_tolerance,
         };
-        prob.fit(vehicles)
+        then(&prob)
     }
 
     /// Final fit of one vehicle on its chain with model-order selection and group tests, and
@@ -1311,39 +1324,60 @@ impl Identifier {
             |taus: Vec<f64>, osc| self.gauge_fit_held(ci, run, v, taus, interferers, crop, osc);
         let (base, osc) =
             self.with_vibration(s.outer_axle_vibration, |osc| held(veh.taus.clone(), osc))?;
-        let fit = |taus: Vec<f64>| held(taus, osc);
-        // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last).
-        let try_at = |d: f64, found: &mut Option<(f64, f64, FitResult)>| {
+        // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last):
+        // its passage time and index among the axles.
+        let at = |d: f64| {
             let t = if d > 0.0 { first - d / v } else { last - d / v };
-            let mut taus = veh.taus.clone();
-            let k = if d > 0.0 { 0 } else { taus.len() };
-            taus.insert(k, t);
-            if let Some(g) = fit(taus)
-                && g.amplitudes[0][k] > 0.0
-                && found.as_ref().is_none_or(|b| g.rss < b.2.rss)
-            {
-                *found = Some((d, t, g));
-            }
+            (t, if d > 0.0 { 0 } else { veh.taus.len() })
         };
+        // The fits with the extra axle at each spacing of `ds`, as the base fit's one-axle
+        // updates (`Problem::scan_added_axle`): (d, RSS) of those with a positive load.
+        let scan = |ds: &[f64]| -> Option<Vec<(f64, f64)>> {
+            let (ctx, basis) = (&self.chains[ci], run.gauge?);
+            let proj = run.gauge_proj.as_ref()?;
+            let all = with_interferers(VehicleModel::fixed(v, veh.taus.clone()), interferers);
+            let taus: Vec<f64> = ds.iter().map(|&d| at(d).0).collect();
+            let model = Model { oscillation: osc, ..self.model(Some(crop)) };
+            let fits = self.with_problem((ctx, basis, proj), &all, v, model, |p| {
+                p.scan_added_axle(&all, 0, &taus)
+            })?;
+            Some(
+                ds.iter()
+                    .zip(fits)
+                    .filter_map(|(&d, f)| f.filter(|f| f.amplitude > 0.0).map(|f| (d, f.rss)))
+                    .collect(),
+            )
+        };
+        let best = |c: &[(f64, f64)]| c.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
         // A coarse search on both sides, then a fifth of its step around the best: the
         // residual is smooth in d (the lines span the bridge).
         let step = s.outer_axle_step_m;
         let (d_min, d_max) = (s.min_axle_spacing_m, s.max_axle_spacing_m);
-        let mut found = None;
+        let mut coarse = Vec::new();
         for sign in [1.0, -1.0] {
             let mut d = d_min;
             while d <= d_max {
-                try_at(sign * d, &mut found);
+                coarse.push(sign * d);
                 d += step;
             }
         }
-        let d0 = found.as_ref()?.0;
-        for i in -4..=4 {
-            let d = d0 + i as f64 * step / 5.0;
-            if i != 0 && (d_min..=d_max).contains(&d.abs()) && d.signum() == d0.signum() {
-                try_at(d, &mut found);
-            }
-        }
+        let mut cands = scan(&coarse)?;
+        let d0 = best(&cands)?.0;
+        let fine: Vec<f64> = (-4..=4)
+            .map(|i| d0 + i as f64 * step / 5.0)
+            .filter(|d| *d != d0 && (d_min..=d_max).contains(&d.abs()) && d.signum() == d0.signum())
+            .collect();
+        cands.extend(scan(&fine)?);
+        // The best by the updates, confirmed by its full fit (which may, where the updates
+        // cannot, give up an interferer's columns): the next best when its load is not
+        // positive there.
+        cands.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let found = cands.iter().take(3).find_map(|&(d, _)| {
+            let (t, k) = at(d);
+            let mut taus = veh.taus.clone();
+            taus.insert(k, t);
+            held(taus, osc).filter(|g| g.amplitudes[0][k] > 0.0).map(|g| (d, t, g))
+        });
         let (d, t, g) = found?;
         let amps = &g.amplitudes[0];
         let k = if d > 0.0 { 0 } else { amps.len() - 1 };
