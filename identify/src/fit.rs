@@ -508,7 +508,10 @@ impl Problem<'_> {
         let const_inv_span = (m.a == 0.0 && !with_a).then(|| self.fs / (m.v * d));
         for (g, group) in self.groups.iter().enumerate() {
             let c = g * self.terms();
+            // Whether the previous signal's run was built (a multiple of it is then copied).
+            let mut built_prev = false;
             for (j, r) in group.iter().enumerate() {
+                let built = std::mem::replace(&mut built_prev, false);
                 if r.is_zero() {
                     continue;
                 }
@@ -517,6 +520,18 @@ impl Problem<'_> {
                 let ib =
                     ((((tb - self.t0) * self.fs + 0.5) / d).ceil().max(0.0) as usize).min(t_len);
                 if ia >= ib {
+                    continue;
+                }
+                built_prev = true;
+                // The same support, so the same rows: the previous signal's runs scaled.
+                if let Some(k) = built.then(|| r.multiple_of(&group[j - 1])).flatten() {
+                    let row = j * t_len + ia;
+                    out.cols[c].push_scaled_last(row, k);
+                    for v in [&mut out.dtau, &mut out.dv, &mut out.da] {
+                        if let Some(col) = v.get_mut(c) {
+                            col.push_scaled_last(row, k);
+                        }
+                    }
                     continue;
                 }
                 let mut runs = out.push_runs(c..c + 1, j * t_len + ia, ib - ia);
@@ -1307,6 +1322,46 @@ mod tests {
         assert_eq!(with.n_params, 2 * (1 + 4) + 2 + 3);
         let without = problem(&data, &groups, fs, None).fit(&start).expect("fit without");
         assert!(without.rss > 1e-3 * without.tss, "rss {} of {}", without.rss, without.tss);
+    }
+
+    /// A group whose responses are one shape scaled per signal (a transfer force's) has its
+    /// block-mean columns copied from the first signal's, scaled: equal, with every
+    /// derivative, to the same responses built apart (the second with an extra knot on a
+    /// straight piece, the same function, which `multiple_of` does not take for a multiple).
+    #[test]
+    fn a_scaled_shapes_columns_equal_those_built_apart() {
+        let knots = vec![6.0, 8.5, 10.0, 11.0, 14.0];
+        let vals = [0.0, 0.8, 1.0, 0.3, 0.0];
+        let shape = Pwl::new(knots.clone(), vals.to_vec()).expect("pwl");
+        let scaled = |c: f64| Pwl::new(knots.clone(), vals.iter().map(|v| c * v).collect());
+        let (k2, k3) = (scaled(-0.4).expect("pwl"), scaled(2.5).expect("pwl"));
+        assert_eq!(k2.multiple_of(&shape), Some(-0.4));
+        // 2.5·shape with a knot at 12.5 m, halfway down its last piece.
+        let apart =
+            Pwl::new(vec![6.0, 8.5, 10.0, 11.0, 12.5, 14.0], vec![0.0, 2.0, 2.5, 0.75, 0.375, 0.0])
+                .expect("pwl");
+        assert_eq!(apart.multiple_of(&k2), None);
+        let (fs, n, block) = (512.0, 256, 8);
+        let signals = vec![vec![0.0; n / block]; 3];
+        let copied = vec![vec![shape.clone(), k2.clone(), k3]];
+        let built = vec![vec![shape, k2, apart]];
+        let rows = 3 * n / block;
+        for a in [0.0, 1.1] {
+            let m = AxleMotion::new(17.0, a, 0.21, 0.1);
+            let cols = |groups: &[Vec<Pwl>]| {
+                let p = Problem { block, ..problem(&signals, groups, fs, None) };
+                let c = p.axle_columns(&m, 0.21, Derivs::All);
+                [c.cols, c.dtau, c.dv, c.da].map(|v| v[0].to_dense(rows))
+            };
+            let (x, y) = (cols(&copied), cols(&built));
+            for (d, (cx, cy)) in x.iter().zip(&y).enumerate() {
+                let top = cy.iter().fold(0.0, |t: f64, v| t.max(v.abs()));
+                assert!(top > 0.0, "a {a}, column {d}: empty");
+                for (i, (u, v)) in cx.iter().zip(cy).enumerate() {
+                    assert!((u - v).abs() <= 1e-12 * top, "a {a}, column {d}, row {i}: {u} vs {v}");
+                }
+            }
+        }
     }
 
     /// The one-axle updates of `scan_added_axle` against full fits with the axle added, on

@@ -134,6 +134,22 @@ impl Pwl {
         self.zero
     }
 
+    /// The factor c with `self` = c·`base` (the same knots, every value c times base's to
+    /// within 1e-12 of the largest), or `None`: a transfer-force group's responses are one
+    /// deflection shape scaled per signal, whose columns are then evaluated once.
+    pub fn multiple_of(&self, base: &Pwl) -> Option<f64> {
+        if self.zero || base.zero || self.knots != base.knots {
+            return None;
+        }
+        let i = (0..base.values.len())
+            .max_by(|&a, &b| base.values[a].abs().total_cmp(&base.values[b].abs()))?;
+        let c = self.values[i] / base.values[i];
+        let tol = 1e-12 * self.max_abs();
+        (c.is_finite()
+            && self.values.iter().zip(&base.values).all(|(v, b)| (v - c * b).abs() <= tol))
+        .then_some(c)
+    }
+
     /// Largest absolute value.
     pub fn max_abs(&self) -> f64 {
         self.values.iter().fold(0.0, |m, v| m.max(v.abs()))

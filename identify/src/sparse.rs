@@ -38,6 +38,15 @@ impl SparseCol {
         &mut self.vals[off..]
     }
 
+    /// Appends a run from `row` holding the last run's values times `c` (after every run
+    /// already there); nothing when the column has no run.
+    pub fn push_scaled_last(&mut self, row: usize, c: f64) {
+        let Some(&(_, off, len)) = self.runs.last() else { return };
+        self.push_run(row, len);
+        let (head, tail) = self.vals.split_at_mut(off + len);
+        tail.iter_mut().zip(&head[off..]).for_each(|(t, v)| *t = c * v);
+    }
+
     /// The runs as (first row, values).
     pub fn runs(&self) -> impl Iterator<Item = (usize, &[f64])> {
         self.runs.iter().map(|&(r, o, l)| (r, &self.vals[o..o + l]))
