@@ -105,6 +105,10 @@ pub struct Problem<'a> {
     /// axle has one amplitude (per load-polynomial term) per group (one group = an amplitude
     /// shared by all signals; one group per VSSB = per-VSSB amplitudes).
     pub groups: &'a [Vec<Pwl>],
+    /// For each group and signal, the factor by which its response is the previous signal's
+    /// ([`shape_multiples`] of `groups`; a transfer force's group is one deflection shape
+    /// scaled per signal): its block-mean columns are then that signal's, scaled.
+    pub multiples: Vec<Vec<Option<f64>>>,
     /// How many of the last `groups` are nuisance responses (transfer forces): fitted like the
     /// others but left out of the axle's load amplitude.
     pub n_nuisance: usize,
@@ -508,10 +512,9 @@ impl Problem<'_> {
         let const_inv_span = (m.a == 0.0 && !with_a).then(|| self.fs / (m.v * d));
         for (g, group) in self.groups.iter().enumerate() {
             let c = g * self.terms();
-            // Whether the previous signal's run was built (a multiple of it is then copied).
-            let mut built_prev = false;
+            // The last signal whose run was built (a multiple of it is then copied).
+            let mut last_built = None;
             for (j, r) in group.iter().enumerate() {
-                let built = std::mem::replace(&mut built_prev, false);
                 if r.is_zero() {
                     continue;
                 }
@@ -522,9 +525,11 @@ impl Problem<'_> {
                 if ia >= ib {
                     continue;
                 }
-                built_prev = true;
+                let after_built = j.checked_sub(1).is_some_and(|p| last_built == Some(p));
+                last_built = Some(j);
                 // The same support, so the same rows: the previous signal's runs scaled.
-                if let Some(k) = built.then(|| r.multiple_of(&group[j - 1])).flatten() {
+                let multiple = self.multiples.get(g).and_then(|m| m.get(j).copied().flatten());
+                if let Some(k) = multiple.filter(|_| after_built) {
                     let row = j * t_len + ia;
                     out.cols[c].push_scaled_last(row, k);
                     for v in [&mut out.dtau, &mut out.dv, &mut out.da] {
@@ -1006,6 +1011,18 @@ impl Problem<'_> {
     }
 }
 
+/// [`Problem::multiples`] of amplitude groups `groups`: for each group and signal j, the
+/// factor c with response j = c·response j − 1 ([`Pwl::multiple_of`]), `None` for the first
+/// signal and where it is not such a multiple.
+pub fn shape_multiples(groups: &[Vec<Pwl>]) -> Vec<Vec<Option<f64>>> {
+    groups
+        .iter()
+        .map(|g| {
+            (0..g.len()).map(|j| j.checked_sub(1).and_then(|p| g[j].multiple_of(&g[p]))).collect()
+        })
+        .collect()
+}
+
 /// The fit with one more axle, as [`Problem::scan_added_axle`] gives it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AddedAxle {
@@ -1016,8 +1033,9 @@ pub struct AddedAxle {
 }
 
 impl Problem<'_> {
-    /// The fits of `vehicles` (all held: none free) with one more axle of vehicle `k` at each
-    /// passage time of `taus`, without refitting the rest: by Frisch–Waugh–Lovell, with Φ the
+    /// `search`'s answer, given the fits of `vehicles` (all held: none free) with one more
+    /// axle of vehicle `k` at any passage time it asks for, without refitting the rest (the
+    /// base fit is made once for all of them): by Frisch–Waugh–Lovell, with Φ the
     /// base fit's columns, r its residual and X the new axle's columns, the added axle's
     /// coefficients are β = (XᵀP⊥X)⁻¹Xᵀr and RSS₊ = RSS − (Xᵀr)ᵀβ, P⊥X = X − Φ̃G⁻¹Φ̃ᵀX from
     /// the base fit's Cholesky factor. Each candidate costs its own columns and their overlaps
@@ -1026,12 +1044,12 @@ impl Problem<'_> {
     /// `None` when the base fit fails or a vehicle is free. The base fit's own decisions
     /// (columns it gives up) are kept, so a candidate's full fit ([`Self::fit`]) can differ
     /// where it would have made others.
-    pub fn scan_added_axle(
+    pub fn scan_added_axle<R>(
         &self,
         vehicles: &[VehicleModel],
         k: usize,
-        taus: &[f64],
-    ) -> Option<Vec<Option<AddedAxle>>> {
+        search: impl FnOnce(&dyn Fn(f64) -> Option<AddedAxle>) -> R,
+    ) -> Option<R> {
         let veh = vehicles.get(k)?;
         if vehicles.iter().any(|v| v.free) {
             return None;
@@ -1040,7 +1058,7 @@ impl Problem<'_> {
         let ev = self.evaluate(vehicles, &fixed)?;
         let (n, pa) = (self.rows(), self.per_axle());
         if self.n_lin(vehicles) + pa >= n {
-            return Some(vec![None; taus.len()]);
+            return Some(search(&|_| None));
         }
         let l = ev.chol.l();
         let dmax = (0..l.nrows()).map(|i| l[(i, i)].abs()).fold(0.0, f64::max);
@@ -1087,7 +1105,7 @@ impl Problem<'_> {
             let amplitude = q.iter().zip(beta.iter()).map(|(&i, bi)| w[i] * bi / norms[i]).sum();
             Some(AddedAxle { rss, amplitude })
         };
-        Some(taus.iter().map(|&t| one(t)).collect())
+        Some(search(&one))
     }
 }
 
@@ -1199,6 +1217,7 @@ mod tests {
             block: 1,
             signals,
             groups,
+            multiples: shape_multiples(groups),
             n_nuisance: 0,
             lowpass: None,
             s_ref: 10.0,
@@ -1411,7 +1430,8 @@ mod tests {
                 vec![VehicleModel::fixed(v, vec![0.9, 1.3]), VehicleModel::fixed(21.0, vec![1.6])];
             // Ahead, between, behind, on the interferer, and far beyond the window.
             let taus = [0.2, 0.5, 0.7, 1.1, 1.6, 1.9, 40.0];
-            let scan = p.scan_added_axle(&held, 0, &taus).expect("scan");
+            let all_at = |at: &dyn Fn(f64) -> Option<AddedAxle>| taus.map(at);
+            let scan = p.scan_added_axle(&held, 0, all_at).expect("scan");
             assert!(scan[..6].iter().all(Option::is_some), "block {block}: {scan:?}");
             assert_eq!(scan[6], None, "block {block}: an axle beyond the rows");
             for (&t, got) in taus.iter().zip(&scan).take(6) {
@@ -1437,7 +1457,7 @@ mod tests {
             let best =
                 (0..6).min_by(|&a, &b| scan[a].expect("a").rss.total_cmp(&scan[b].expect("b").rss));
             assert_eq!(best, Some(1), "block {block}: {scan:?}");
-            assert!(p.scan_added_axle(&[VehicleModel::free(v, vec![0.9])], 0, &taus).is_none());
+            assert!(p.scan_added_axle(&[VehicleModel::free(v, vec![0.9])], 0, all_at).is_none());
         }
     }
 

@@ -24,9 +24,9 @@
 //!    the fit's and refitted with it free once accepted. A split whose refit moves a sub-axle
 //!    beyond the VSSB resolution is a new position (`split_new_position`: the axle-count
 //!    criterion over the effective rows, or beyond the vehicle's ends the outer-axle test's on
-//!    the gauges). A group's fitted
-//!    axles are reported one by one when they are plausible (spacing, load share:
-//!    `Identifier::plausible_group`), else as one position at its Eq. 17 place.
+//!    the gauges). A group's fitted axles are reported one by one when they are plausible
+//!    (spacing, load share: `Identifier::plausible_group`), else as one position at its
+//!    Eq. 17 place.
 //!    With `IsolatedThenGlobal`, the speed and times are then refined on the chain's global
 //!    strains against the 1-D beam's influence lines.
 //! 5. **Acceleration** (`fit_acceleration`): the vehicle fitted once more with a constant
@@ -48,7 +48,7 @@ use crate::beam::BeamModel;
 use crate::chain::{Chain, FitBasis};
 use crate::detect::{Detection, detect, per_axle_speed};
 use crate::echo;
-use crate::fit::{FitResult, Oscillation, Problem, VehicleModel};
+use crate::fit::{AddedAxle, FitResult, Oscillation, Problem, VehicleModel};
 use crate::lateral::{self, LateralVehicle};
 use crate::lowpass::Lowpass;
 use crate::motion::Trajectory;
@@ -1062,6 +1062,7 @@ impl Identifier {
             block,
             signals: &data,
             groups: &groups,
+            multiples: crate::fit::shape_multiples(&groups),
             n_nuisance,
             lowpass: lp.as_ref(),
             s_ref,
@@ -1330,44 +1331,41 @@ impl Identifier {
             let t = if d > 0.0 { first - d / v } else { last - d / v };
             (t, if d > 0.0 { 0 } else { veh.taus.len() })
         };
-        // The fits with the extra axle at each spacing of `ds`, as the base fit's one-axle
-        // updates (`Problem::scan_added_axle`): (d, RSS) of those with a positive load.
-        let scan = |ds: &[f64]| -> Option<Vec<(f64, f64)>> {
-            let (ctx, basis) = (&self.chains[ci], run.gauge?);
-            let proj = run.gauge_proj.as_ref()?;
-            let all = with_interferers(VehicleModel::fixed(v, veh.taus.clone()), interferers);
-            let taus: Vec<f64> = ds.iter().map(|&d| at(d).0).collect();
-            let model = Model { oscillation: osc, ..self.model(Some(crop)) };
-            let fits = self.with_problem((ctx, basis, proj), &all, v, model, |p| {
-                p.scan_added_axle(&all, 0, &taus)
-            })?;
-            Some(
-                ds.iter()
-                    .zip(fits)
-                    .filter_map(|(&d, f)| f.filter(|f| f.amplitude > 0.0).map(|f| (d, f.rss)))
-                    .collect(),
-            )
-        };
-        let best = |c: &[(f64, f64)]| c.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
         // A coarse search on both sides, then a fifth of its step around the best: the
-        // residual is smooth in d (the lines span the bridge).
+        // residual is smooth in d (the lines span the bridge). Each spacing's fit is the base
+        // fit's one-axle update (`Problem::scan_added_axle`); (d, RSS) of those with a
+        // positive load.
         let step = s.outer_axle_step_m;
         let (d_min, d_max) = (s.min_axle_spacing_m, s.max_axle_spacing_m);
-        let mut coarse = Vec::new();
-        for sign in [1.0, -1.0] {
-            let mut d = d_min;
-            while d <= d_max {
-                coarse.push(sign * d);
-                d += step;
+        let search = |fit_at: &dyn Fn(f64) -> Option<AddedAxle>| {
+            let scan = |ds: &[f64]| -> Vec<(f64, f64)> {
+                let fit = |d: f64| fit_at(at(d).0).filter(|f| f.amplitude > 0.0);
+                ds.iter().filter_map(|&d| fit(d).map(|f| (d, f.rss))).collect()
+            };
+            let mut coarse = Vec::new();
+            for sign in [1.0, -1.0] {
+                let mut d = d_min;
+                while d <= d_max {
+                    coarse.push(sign * d);
+                    d += step;
+                }
             }
-        }
-        let mut cands = scan(&coarse)?;
-        let d0 = best(&cands)?.0;
-        let fine: Vec<f64> = (-4..=4)
-            .map(|i| d0 + i as f64 * step / 5.0)
-            .filter(|d| *d != d0 && (d_min..=d_max).contains(&d.abs()) && d.signum() == d0.signum())
-            .collect();
-        cands.extend(scan(&fine)?);
+            let mut cands = scan(&coarse);
+            let d0 = cands.iter().min_by(|a, b| a.1.total_cmp(&b.1))?.0;
+            let fine: Vec<f64> = (-4..=4)
+                .filter(|&i| i != 0)
+                .map(|i| d0 + i as f64 * step / 5.0)
+                .filter(|d| (d_min..=d_max).contains(&d.abs()) && d.signum() == d0.signum())
+                .collect();
+            cands.extend(scan(&fine));
+            Some(cands)
+        };
+        let (ctx, basis, proj) = (&self.chains[ci], run.gauge?, run.gauge_proj.as_ref()?);
+        let all = with_interferers(VehicleModel::fixed(v, veh.taus.clone()), interferers);
+        let model = Model { oscillation: osc, ..self.model(Some(crop)) };
+        let mut cands = self.with_problem((ctx, basis, proj), &all, v, model, |p| {
+            p.scan_added_axle(&all, 0, search).flatten()
+        })?;
         // The best by the updates, confirmed by its full fit (which may, where the updates
         // cannot, give up an interferer's columns): the next best when its load is not
         // positive there.

@@ -13,9 +13,10 @@
 //! `bwim::eval::matching`: a record read fast or slow is extrapolated back to the entrance
 //! with its own speed, so its entry time is off where its passage at the gauges is not),
 //! *merged* (its front axle reaches the bridge while the axles of a record of its lane do:
-//! two vehicles read as one, its axles in that record), *in a gap* (its crossing overlaps a gap record's span, ± the detector's margins),
-//! or *missed* (so `vehicles_in = matched + merged + in_gap + missed` by construction; what
-//! counts is `missed` against a run of the same traffic without kills).
+//! two vehicles read as one, its axles in that record), *in a gap* (its crossing overlaps a
+//! gap record's span, ± the detector's margins), or *missed* (so `vehicles_in = matched +
+//! merged + in_gap + missed` by construction; what counts is `missed` against a run of the
+//! same traffic without kills).
 //! Missed vehicles are the identification's misses (vehicles merged into a neighbour's event),
 //! which a clean run of the same traffic has too: compare with `--kill-every 0`.
 //! Memory growth per stage is that of its longest-lived process (a restarted stage starts
