@@ -346,11 +346,11 @@ pub struct IdentifySettings {
     /// 12: two-truck speed p95 33.5 → 25.0 %, single-truck class 68.5 → 69.4 %, but
     /// two-truck axle count 41.0 → 38.9 %).
     pub interferer_passes: usize,
-    /// The identify stage identifies up to this many waiting events at once, one thread each
+    /// The identify stage identifies waiting events on up to this many threads at once
     /// (1..=8; the records are the same for any number: each window is identified on its
     /// own). Default 2, one per core of the roadside PC this is built for: a backlog (a
-    /// replay, a burst) is then worked off about 1.2× faster (`bwim bench`, README); a lone
-    /// event stays on one thread.
+    /// replay, a burst) is then worked off about 1.7× faster than on one (`bwim bench`,
+    /// README); a lone event stays on one thread.
     pub stage_threads: usize,
 }
 

@@ -12,12 +12,19 @@
 //! End of stream: forwarded as an `END_OF_STREAM` axles record; the loop ends.
 //!
 //! Threads (`identify.stage_threads`): when events are already waiting (a replay faster than
-//! real time, a backlog after a burst), up to that many are taken at once and identified in
-//! parallel, one thread each; they are then handled in their order exactly as one by one
-//! (the identification of a window does not depend on any other), so the records and their
-//! order are the same for any thread count. A lone event is identified on the stage's thread.
+//! real time, a backlog after a burst), they are identified on up to that many threads at
+//! once ([`InOrder`]: each thread that is done takes the next waiting event, a batch does not
+//! wait for its slowest); they are then handled in their order exactly as one by one (the
+//! identification of a window does not depend on any other), so the records and their order
+//! are the same for any thread count. A lone event is identified on the stage's thread. Each
+//! window is identified from a copy (≈0.1 MB, microseconds against the identification's
+//! 0.1–1 s; the identification reads it as f64 anyway) so that it can go to another thread;
+//! the records are sent, and the window released, only from the stage's thread. At most
+//! `4 × stage_threads` events (and no more than the event service's
+//! `subscriber_max_borrowed`) are held at once.
 
 use std::cell::RefCell;
+use std::sync::Arc;
 
 use bwim_bus::iceoryx2::port::listener::Listener;
 use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
@@ -32,6 +39,7 @@ use crate::convert::{end_of_stream_axles, is_vehicle, no_vehicle_record, not_rec
 use crate::error::StageError;
 use crate::event_window::EventView;
 use crate::heap::HeapTrim;
+use crate::in_order::InOrder;
 use crate::linger::linger_after_end;
 use crate::process::IdentifyStep;
 use crate::silence::{ENDED_INPUT_QUIET, Silence};
@@ -56,16 +64,17 @@ pub struct IdentifyReport {
     pub not_received: u64,
     /// The end of stream was seen and forwarded.
     pub end_of_stream: bool,
-    /// Events identified on a thread of their own alongside others (`identify.stage_threads`).
+    /// Events identified on a worker thread alongside the stage's (`identify.stage_threads`).
     pub identified_in_parallel: u64,
-    /// CPU time of those threads (user, system; s): the stage thread's own time
+    /// CPU time of the worker threads (user, system; s): the stage thread's own time
     /// (`getrusage(RUSAGE_THREAD)`) does not hold it.
     pub worker_cpu_s: (f64, f64),
 }
 
 /// The identify stage's state.
 pub struct IdentifyState {
-    step: IdentifyStep,
+    /// Shared with the threads that identify waiting events ([`InOrder`]).
+    step: Arc<IdentifyStep>,
     channels: usize,
     report: IdentifyReport,
     /// The event id expected next (`None` before the first event of a fresh start).
@@ -78,7 +87,7 @@ impl IdentifyState {
     /// The state for `site`.
     pub fn new(site: &Site) -> Result<Self, StageError> {
         Ok(IdentifyState {
-            step: IdentifyStep::new(site)?,
+            step: Arc::new(IdentifyStep::new(site)?),
             channels: site.channels.len(),
             report: IdentifyReport::default(),
             expected: None,
@@ -139,20 +148,6 @@ impl IdentifyState {
         }
     }
 
-    /// Identifies one event window (no state changed, no record sent): the records, and
-    /// the error when the identification failed or the window was malformed.
-    fn identified(&self, h: &EventHeader, data: &[f32]) -> Identified {
-        match EventView::new(h, data, self.channels) {
-            Ok(view) => {
-                let (records, error) = self.step.axles(&view);
-                Identified { records, error: error.map(|e| format!("event {}: {e}", h.event_id)) }
-            }
-            Err(e) => {
-                Identified { records: vec![no_vehicle_record(h)], error: Some(e.to_string()) }
-            }
-        }
-    }
-
     /// Whether [`Self::on_event`] identifies this event (it is neither an end of stream nor a
     /// gap).
     fn needs_identification(h: &EventHeader) -> bool {
@@ -201,7 +196,8 @@ impl IdentifyState {
             return Flow::Continue;
         }
         self.report.events += 1;
-        let Identified { records, error } = pre.unwrap_or_else(|| self.identified(h, data));
+        let Identified { records, error } =
+            pre.unwrap_or_else(|| identified(&self.step, self.channels, h, data));
         if let Some(e) = error {
             self.report.failures += 1;
             log_warn!("{e}");
@@ -214,6 +210,18 @@ impl IdentifyState {
             self.send(out, r, t_in);
         }
         Flow::Continue
+    }
+}
+
+/// Identifies one event window of `channels` channels (no state changed, no record sent): the
+/// records, and the error when the identification failed or the window was malformed.
+fn identified(step: &IdentifyStep, channels: usize, h: &EventHeader, data: &[f32]) -> Identified {
+    match EventView::new(h, data, channels) {
+        Ok(view) => {
+            let (records, error) = step.axles(&view);
+            Identified { records, error: error.map(|e| format!("event {}: {e}", h.event_id)) }
+        }
+        Err(e) => Identified { records: vec![no_vehicle_record(h)], error: Some(e.to_string()) },
     }
 }
 
@@ -300,72 +308,43 @@ where
             h.flags & event_flags::END_OF_STREAM == 0
                 && resume.skip_through_event.is_some_and(|n| h.event_id <= n)
         };
-        let mut inlet = on_sample(&input, |s| {
+        let pool = InOrder {
+            threads,
+            capacity: (4 * threads).min(bus.event.subscriber_max_borrowed.max(1)),
+        };
+        let step = Arc::clone(&state.borrow().step);
+        let channels = state.borrow().channels;
+        let mut inlet = on_sample(&input, |first| {
             silence.heard();
-            // The events already waiting, up to one per thread, in their order.
-            let mut batch = vec![(s, clock::monotonic_ns())];
-            while batch.len() < threads {
-                match input.receive() {
-                    Ok(Some(next)) => batch.push((next, clock::monotonic_ns())),
-                    // An error is the drain's to report, at its next receive.
-                    Ok(None) | Err(_) => break,
-                }
-            }
-            let mut pre: Vec<Option<Identified>> = batch.iter().map(|_| None).collect();
-            let todo: Vec<(usize, EventHeader, &[f32])> = batch
-                .iter()
-                .enumerate()
-                .map(|(i, (s, _))| (i, *s.user_header(), s.payload()))
-                .filter(|(_, h, _)| IdentifyState::needs_identification(h) && !skipped(h))
-                .collect();
-            if todo.len() > 1 {
-                state.borrow_mut().report.identified_in_parallel += todo.len() as u64;
-                let (user, system) = {
-                    let st = state.borrow();
-                    let st: &IdentifyState = &st;
-                    // The first on this thread, the others on one thread each.
-                    std::thread::scope(|scope| {
-                        let jobs: Vec<_> = todo[1..]
-                            .iter()
-                            .map(|&(i, h, data)| {
-                                // A new thread each: its own time at the end is its work.
-                                let job =
-                                    move || (st.identified(&h, data), crate::cpu::this_thread());
-                                (i, scope.spawn(job))
-                            })
-                            .collect();
-                        let (i0, h0, data0) = todo[0];
-                        pre[i0] = Some(st.identified(&h0, data0));
-                        let mut cpu = (0.0, 0.0);
-                        for (i, job) in jobs {
-                            // A panic in a worker is identify's panic, as it would be one by one.
-                            let (r, (user, system)) =
-                                job.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-                            pre[i] = Some(r);
-                            cpu = (cpu.0 + user, cpu.1 + system);
-                        }
-                        cpu
-                    })
-                };
-                let report = &mut state.borrow_mut().report;
-                report.worker_cpu_s.0 += user;
-                report.worker_cpu_s.1 += system;
-            }
-            for ((s, t_in), pre) in batch.iter().zip(pre) {
-                let h = *s.user_header();
-                if skipped(&h) {
-                    continue;
-                }
-                let flow =
-                    state.borrow_mut().on_event_identified(&h, s.payload(), &output, pre, *t_in);
-                input.done_with(s.payload());
-                heap.after_input();
-                settings.pause_after_input();
-                if flow == Flow::Stop {
-                    return Flow::Stop;
-                }
-            }
-            Flow::Continue
+            let report = pool.run(
+                (first, clock::monotonic_ns()),
+                // The events already waiting; an error is the drain's to report, at its next
+                // receive.
+                || input.receive().ok().flatten().map(|s| (s, clock::monotonic_ns())),
+                |(s, _)| {
+                    let h = *s.user_header();
+                    (IdentifyState::needs_identification(&h) && !skipped(&h))
+                        .then(|| (h, s.payload().to_vec()))
+                },
+                |(h, data)| identified(&step, channels, &h, &data),
+                |(s, t_in), pre| {
+                    let h = *s.user_header();
+                    if skipped(&h) {
+                        return Flow::Continue;
+                    }
+                    let flow =
+                        state.borrow_mut().on_event_identified(&h, s.payload(), &output, pre, t_in);
+                    input.done_with(s.payload());
+                    heap.after_input();
+                    settings.pause_after_input();
+                    flow
+                },
+            );
+            let st = &mut state.borrow_mut().report;
+            st.identified_in_parallel += report.on_workers;
+            st.worker_cpu_s.0 += report.worker_cpu_s.0;
+            st.worker_cpu_s.1 += report.worker_cpu_s.1;
+            report.flow
         });
         if resume.input_ended {
             // A restart after the end of the event stream: take what the service's history

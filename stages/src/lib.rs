@@ -26,6 +26,7 @@ pub mod event_window;
 pub mod filter_stage;
 pub mod heap;
 pub mod identify_stage;
+pub mod in_order;
 pub mod latency;
 pub use bwim_bus::linger;
 pub mod log;

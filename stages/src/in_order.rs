@@ -1,0 +1,357 @@
+//! Work on waiting items spread over threads, handled in their arrival order.
+//!
+//! [`InOrder::run`] takes the items a stage finds waiting (`next`), does each one's work
+//! (`work`, on the calling thread or on one of up to `threads − 1` scoped worker threads), and
+//! hands every item with its result to `emit` strictly in arrival order, exactly as if the
+//! items had been worked one by one on the calling thread. The jobs wait in one queue that
+//! every thread takes from as soon as it is free: unlike a batch that takes `threads` items and
+//! waits for the slowest, no thread waits while another is at work and jobs are queued (with
+//! the identify stage's window costs, p50 ≈ 0.2 s and p99 ≈ 1 s, a batch of two kept a core
+//! idle for much of the time).
+//!
+//! - The calling thread takes every waiting item it may hold, queues their jobs, then works
+//!   jobs from the queue itself, emitting what is done in order between two of its jobs.
+//! - Workers are started only when more than one job is queued: a lone item is worked on the
+//!   calling thread, so a live stage's latency and CPU accounting are those of one thread.
+//! - At most `capacity` items are held at once (queued, at work, or done but waiting for an
+//!   earlier one): the stage's borrowed input samples.
+//! - [`InOrder::run`] returns only when every item taken has been emitted (or `emit` said
+//!   [`Flow::Stop`]) and none is waiting: no result is left between two input notifications.
+//! - A panic in a worker's `work` is resumed on the calling thread, as it would be one by one.
+
+use std::collections::VecDeque;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::thread::ScopedJoinHandle;
+
+use bwim_bus::Flow;
+use crossbeam_channel as channel;
+
+/// The threads and the bound on held items of [`InOrder::run`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InOrder {
+    /// Threads that work at once, the calling one included (≥ 1).
+    pub threads: usize,
+    /// Items held at once (≥ 1; 1 works one item at a time).
+    pub capacity: usize,
+}
+
+/// What one [`InOrder::run`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InOrderReport {
+    /// Why it returned: [`Flow::Stop`] when `emit` said so.
+    pub flow: Flow,
+    /// Items worked on a worker thread (beside the calling one).
+    pub on_workers: u64,
+    /// CPU time of the worker threads (user, system; s), each started for this run.
+    pub worker_cpu_s: (f64, f64),
+}
+
+impl Default for InOrderReport {
+    fn default() -> Self {
+        InOrderReport { flow: Flow::Continue, on_workers: 0, worker_cpu_s: (0.0, 0.0) }
+    }
+}
+
+/// An item taken and its result once known (`Some(None)`: it needed no work).
+struct Held<T, R> {
+    item: T,
+    result: Option<Option<R>>,
+}
+
+/// A finished job: its sequence number, whether a worker did it, and its result (or panic).
+type Done<R> = (u64, bool, std::thread::Result<R>);
+
+impl InOrder {
+    /// Works `first` and every item `next` gives while it gives them (`None`: nothing waiting
+    /// now), and emits them in order. `prepare` says what work an item needs (`None`: none; its
+    /// `emit` gets `None`) as a value that can go to another thread.
+    pub fn run<T, J, R>(
+        &self,
+        first: T,
+        mut next: impl FnMut() -> Option<T>,
+        prepare: impl Fn(&T) -> Option<J>,
+        work: impl Fn(J) -> R + Sync,
+        mut emit: impl FnMut(T, Option<R>) -> Flow,
+    ) -> InOrderReport
+    where
+        J: Send,
+        R: Send,
+    {
+        let workers_max = self.threads.max(1) - 1;
+        let capacity = self.capacity.max(1);
+        let work = &work;
+        let mut report = InOrderReport::default();
+        std::thread::scope(|scope| {
+            let (job_tx, job_rx) = channel::unbounded::<(u64, J)>();
+            let (done_tx, done_rx) = channel::unbounded::<Done<R>>();
+            let mut workers: Vec<ScopedJoinHandle<'_, (f64, f64)>> = Vec::new();
+            let mut held: VecDeque<Held<T, R>> = VecDeque::new();
+            // Sequence number of `held[0]`, and of the next item taken.
+            let mut front = 0u64;
+            let mut seq = 0u64;
+            let mut first = Some(first);
+            let mut settle = |held: &mut VecDeque<Held<T, R>>, front: u64, (s, w, r): Done<R>| {
+                let r = r.unwrap_or_else(|p| std::panic::resume_unwind(p));
+                report.on_workers += u64::from(w);
+                if let Some(h) = held.get_mut((s - front) as usize) {
+                    h.result = Some(Some(r));
+                }
+            };
+            'run: loop {
+                while let Ok(done) = done_rx.try_recv() {
+                    settle(&mut held, front, done);
+                }
+                while held.front().is_some_and(|h| h.result.is_some()) {
+                    let Some(Held { item, result }) = held.pop_front() else { break };
+                    front += 1;
+                    if emit(item, result.flatten()) == Flow::Stop {
+                        report.flow = Flow::Stop;
+                        break 'run;
+                    }
+                }
+                // Take what is waiting.
+                while held.len() < capacity {
+                    let Some(item) = first.take().or_else(&mut next) else { break };
+                    let job = prepare(&item);
+                    held.push_back(Held { item, result: job.is_none().then_some(None) });
+                    if let Some(job) = job {
+                        // Cannot fail: the receiver lives as long as the sender.
+                        let _ = job_tx.send((seq, job));
+                    }
+                    seq += 1;
+                }
+                while workers.len() < workers_max && job_rx.len() > 1 {
+                    let (jobs, done) = (job_rx.clone(), done_tx.clone());
+                    workers.push(scope.spawn(move || {
+                        for (s, job) in jobs {
+                            let r = catch_unwind(AssertUnwindSafe(|| work(job)));
+                            if done.send((s, true, r)).is_err() {
+                                break;
+                            }
+                        }
+                        // Started for this run: its own time is its work.
+                        crate::cpu::this_thread()
+                    }));
+                }
+                if let Ok((s, job)) = job_rx.try_recv() {
+                    settle(&mut held, front, (s, false, Ok(work(job))));
+                } else if held.front().is_some_and(|h| h.result.is_some()) {
+                    // Taken just now and needing no work: emit it.
+                    continue;
+                } else if held.is_empty() {
+                    break;
+                } else {
+                    // Every queued job is at a worker's: wait for one.
+                    match done_rx.recv() {
+                        Ok(done) => settle(&mut held, front, done),
+                        // Unreachable: this thread holds a sender.
+                        Err(_) => break,
+                    }
+                }
+            }
+            // The workers end when the queue is closed and empty (after a stop, the jobs still
+            // queued are dropped).
+            drop(job_tx);
+            while job_rx.try_recv().is_ok() {}
+            for w in workers {
+                let (user, system) = w.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                report.worker_cpu_s.0 += user;
+                report.worker_cpu_s.1 += system;
+            }
+        });
+        report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+    use std::collections::VecDeque;
+    use std::time::Duration;
+
+    use super::{Flow, InOrder};
+
+    /// Runs `body` on a thread of its own and fails the test if it has not ended in 60 s (a
+    /// hang in the pool would otherwise stall the suite); its panic is the test's.
+    fn guarded(body: impl FnOnce() + Send + 'static) {
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let test = std::thread::spawn(move || {
+            body();
+            let _ = tx.send(());
+        });
+        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+            rx.recv_timeout(Duration::from_secs(60))
+        {
+            panic!("the pool hung for 60 s");
+        }
+        test.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+    }
+
+    /// Runs `items` (each a work time in ms; negative = needs no work) through `pool` as if all
+    /// were waiting at once; returns the emitted (item, result) pairs and the report.
+    fn run(pool: InOrder, items: &[i64]) -> (Vec<(i64, Option<i64>)>, super::InOrderReport) {
+        let mut queue: VecDeque<i64> = items.iter().copied().collect();
+        let first = queue.pop_front().expect("an item");
+        let queue = RefCell::new(queue);
+        let mut out = Vec::new();
+        let report = pool.run(
+            first,
+            || queue.borrow_mut().pop_front(),
+            |&ms| (ms >= 0).then_some(ms),
+            |ms| {
+                std::thread::sleep(Duration::from_millis(ms as u64));
+                ms * 10
+            },
+            |item, r| {
+                out.push((item, r));
+                Flow::Continue
+            },
+        );
+        (out, report)
+    }
+
+    #[test]
+    fn items_come_out_in_their_order_with_their_results_for_any_thread_count() {
+        guarded(move || {
+            // Uneven costs, so that later items finish first; two need no work.
+            let items = [40, 1, 2, -1, 30, 0, 5, 25, 1, -1, 3, 12];
+            let expected: Vec<(i64, Option<i64>)> =
+                items.iter().map(|&ms| (ms, (ms >= 0).then_some(ms * 10))).collect();
+            for threads in 1..=4 {
+                for capacity in [1, 2, 3, 8] {
+                    let (out, report) = run(InOrder { threads, capacity }, &items);
+                    assert_eq!(out, expected, "threads {threads}, capacity {capacity}");
+                    assert_eq!(report.flow, Flow::Continue);
+                    if threads == 1 || capacity < 2 {
+                        assert_eq!(report.on_workers, 0, "threads {threads}, capacity {capacity}");
+                    }
+                }
+            }
+        });
+    }
+
+    #[test]
+    fn a_lone_item_is_worked_on_the_calling_thread() {
+        guarded(move || {
+            let caller = std::thread::current().id();
+            let on = RefCell::new(Vec::new());
+            let report = InOrder { threads: 4, capacity: 8 }.run(
+                7,
+                || None,
+                |&x| Some(x),
+                |x: i32| (x, std::thread::current().id()),
+                |_, r| {
+                    on.borrow_mut().push(r.map(|(_, t)| t));
+                    Flow::Continue
+                },
+            );
+            assert_eq!(on.into_inner(), vec![Some(caller)]);
+            assert_eq!(report.on_workers, 0);
+            assert_eq!(report.worker_cpu_s, (0.0, 0.0), "no worker was started");
+        });
+    }
+
+    #[test]
+    fn a_busy_worker_does_not_hold_up_the_calling_thread() {
+        guarded(move || {
+            // Whichever thread takes the first item finishes it only once the other has worked
+            // the three after it (a batch of two would wait for it first: a deadlock, here a
+            // timeout and `false`).
+            let (tx, rx) = std::sync::mpsc::channel::<()>();
+            let (tx, rx) = (std::sync::Mutex::new(tx), std::sync::Mutex::new(rx));
+            let mut queue: VecDeque<i32> = [1, 2, 3].into_iter().collect();
+            let mut out = Vec::new();
+            let report = InOrder { threads: 2, capacity: 8 }.run(
+                0,
+                || queue.pop_front(),
+                |&x| Some(x),
+                |x| match x {
+                    0 => rx.lock().is_ok_and(|rx| rx.recv_timeout(Duration::from_secs(30)).is_ok()),
+                    3 => tx.lock().is_ok_and(|tx| tx.send(()).is_ok()),
+                    _ => true,
+                },
+                |x, r| {
+                    out.push((x, r));
+                    Flow::Continue
+                },
+            );
+            let t = Some(true);
+            assert_eq!(out, vec![(0, t), (1, t), (2, t), (3, t)], "a thread waited in vain");
+            // One item (the worker took the first) or three (the calling thread did).
+            assert!([1, 3].contains(&report.on_workers), "{report:?}");
+        });
+    }
+
+    #[test]
+    fn stop_ends_the_run_and_emits_nothing_after_it() {
+        guarded(move || {
+            let mut queue: VecDeque<i32> = (1..10).collect();
+            let mut out = Vec::new();
+            let report = InOrder { threads: 3, capacity: 6 }.run(
+                0,
+                || queue.pop_front(),
+                |&x| Some(x),
+                |x| x,
+                |x, _| {
+                    out.push(x);
+                    if x == 4 { Flow::Stop } else { Flow::Continue }
+                },
+            );
+            assert_eq!(out, vec![0, 1, 2, 3, 4]);
+            assert_eq!(report.flow, Flow::Stop);
+        });
+    }
+
+    #[test]
+    fn no_more_items_are_held_than_the_capacity() {
+        guarded(move || {
+            let held = RefCell::new(0usize);
+            let most = RefCell::new(0usize);
+            let mut queue: VecDeque<u64> = [50, 5, 5, 5, 5, 5, 5, 5].into_iter().collect();
+            let take = || {
+                let x = queue.pop_front();
+                if x.is_some() {
+                    let mut h = held.borrow_mut();
+                    *h += 1;
+                    let mut m = most.borrow_mut();
+                    *m = (*m).max(*h);
+                }
+                x
+            };
+            *held.borrow_mut() += 1;
+            InOrder { threads: 2, capacity: 3 }.run(
+                20,
+                take,
+                |&x| Some(x),
+                |ms| std::thread::sleep(Duration::from_millis(ms)),
+                |_, _| {
+                    *held.borrow_mut() -= 1;
+                    Flow::Continue
+                },
+            );
+            assert_eq!(*held.borrow(), 0, "every item emitted");
+            assert_eq!(*most.borrow(), 3, "held at most the capacity, and used it");
+        });
+    }
+
+    #[test]
+    #[should_panic(expected = "worker boom")]
+    fn a_panic_in_a_worker_is_the_callers() {
+        guarded(move || {
+            let mut queue: VecDeque<i32> = [1, 2].into_iter().collect();
+            InOrder { threads: 2, capacity: 4 }.run(
+                0,
+                || queue.pop_front(),
+                |&x| Some(x),
+                |x| {
+                    if x == 0 {
+                        // The first item goes to the worker (another waits behind it).
+                        panic!("worker boom");
+                    }
+                    x
+                },
+                |_, _| Flow::Continue,
+            );
+        });
+    }
+}
