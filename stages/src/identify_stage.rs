@@ -4,7 +4,9 @@
 //! identified ([`IdentifyStep`]), and its vehicles published as [`AxlesRecord`]s: one per
 //! vehicle, `LAST_OF_EVENT` on the last, or one `NO_VEHICLE` placeholder when the
 //! identification finds none or fails (logged), so the weigher never waits for an event.
-//! Trace: the event's, plus identify `in` (event received) and `out` (just before each send).
+//! Trace: the event's, plus identify `in` (its identification began; when it waited for a
+//! thread, that wait is the hop's, as a wait in the subscriber's buffer is) and `out` (just
+//! before each send).
 //! A filter `GAP` event (no window) is answered with the `NO_VEHICLE` placeholder.
 //! Event ids are consecutive: when they jump (events shed for this stage while its input
 //! buffer was full, or lost with a crashed filter), every skipped id is answered at once with
@@ -326,12 +328,15 @@ where
                     (IdentifyState::needs_identification(&h) && !skipped(&h))
                         .then(|| (h, s.payload().to_vec()))
                 },
-                |(h, data)| identified(&step, channels, &h, &data),
-                |(s, t_in), pre| {
+                // `in` is when its identification began: a wait for a free thread is the
+                // hop's queueing, as a wait in the subscriber's buffer is.
+                |(h, data)| (clock::monotonic_ns(), identified(&step, channels, &h, &data)),
+                |(s, t_received), done| {
                     let h = *s.user_header();
                     if skipped(&h) {
                         return Flow::Continue;
                     }
+                    let (t_in, pre) = done.map_or((t_received, None), |(t, r)| (t, Some(r)));
                     let flow =
                         state.borrow_mut().on_event_identified(&h, s.payload(), &output, pre, t_in);
                     input.done_with(s.payload());
