@@ -13,7 +13,12 @@
 //! and each new thread may get an arena of its own, whose freed memory the next batch's thread
 //! does not reuse. The 24 h soak without kills (session 14): identify's resident memory
 //! +12.9 % with two threads against +0.02 % with one; with one arena for both (then by
-//! `MALLOC_ARENA_MAX=1`), +0.78 %, and the soak no slower (11.2 min against 11.7).
+//! `MALLOC_ARENA_MAX=1`), +0.78 %, and the soak no slower (11.2 min against 11.7). The
+//! price, since identify's threads both fit all the time (session 28, [`crate::in_order`]):
+//! they contend for the arena's lock, identify 34–49 CPU s in `bwim bench --mode processes`
+//! against 25–27 with `MALLOC_ARENA_MAX=2`; but with two arenas the no-kill soak read
+//! identify's private memory +15 % (against −5.6 %), over the soak's 5 % target. So one
+//! arena, and the environment's `MALLOC_ARENA_MAX=2` where throughput matters more.
 
 use std::cell::Cell;
 use std::time::{Duration, Instant};
