@@ -26,7 +26,6 @@
 //! `subscriber_max_borrowed`) are held at once.
 
 use std::cell::RefCell;
-use std::sync::Arc;
 
 use bwim_bus::iceoryx2::port::listener::Listener;
 use bwim_bus::iceoryx2::prelude::SynchronousMultiplexing;
@@ -73,11 +72,10 @@ pub struct IdentifyReport {
     pub worker_cpu_s: (f64, f64),
 }
 
-/// The identify stage's state.
+/// The identify stage's bookkeeping (the identification itself is [`IdentifyStep`]'s, shared
+/// by the threads that identify waiting events).
+#[derive(Debug, Default)]
 pub struct IdentifyState {
-    /// Shared with the threads that identify waiting events ([`InOrder`]).
-    step: Arc<IdentifyStep>,
-    channels: usize,
     report: IdentifyReport,
     /// The event id expected next (`None` before the first event of a fresh start).
     expected: Option<u64>,
@@ -86,16 +84,6 @@ pub struct IdentifyState {
 type AxlesPublisher<S> = BusPublisher<S, AxlesRecord, ()>;
 
 impl IdentifyState {
-    /// The state for `site`.
-    pub fn new(site: &Site) -> Result<Self, StageError> {
-        Ok(IdentifyState {
-            step: Arc::new(IdentifyStep::new(site)?),
-            channels: site.channels.len(),
-            report: IdentifyReport::default(),
-            expected: None,
-        })
-    }
-
     /// Events up to `id` were accounted for (by a crashed predecessor): the next one
     /// expected is `id + 1`.
     pub fn accounted_through(&mut self, id: u64) {
@@ -150,31 +138,18 @@ impl IdentifyState {
         }
     }
 
-    /// Whether [`Self::on_event`] identifies this event (it is neither an end of stream nor a
-    /// gap).
+    /// Whether an event needs identifying (it is neither an end of stream nor a gap).
     fn needs_identification(h: &EventHeader) -> bool {
         h.flags & (event_flags::END_OF_STREAM | event_flags::GAP) == 0
     }
 
-    /// Handles one event (header and window read in place).
-    pub fn on_event<S: Service>(
+    /// Handles one event with its identification (`done`, as [`identified`] gives it; `None`
+    /// for an event that needs none); `t_in` is the trace's identify `in`.
+    fn on_event<S: Service>(
         &mut self,
         h: &EventHeader,
-        data: &[f32],
         out: &AxlesPublisher<S>,
-    ) -> Flow {
-        self.on_event_identified(h, data, out, None, clock::monotonic_ns())
-    }
-
-    /// [`Self::on_event`] with the window's identification already done (`pre`, as
-    /// [`Self::identified`] gives it), or done here when `None`; `t_in` is when the event was
-    /// received (the trace's identify `in`).
-    fn on_event_identified<S: Service>(
-        &mut self,
-        h: &EventHeader,
-        data: &[f32],
-        out: &AxlesPublisher<S>,
-        pre: Option<Identified>,
+        done: Option<Identified>,
         t_in: u64,
     ) -> Flow {
         self.skipped_before(h.event_id, out, t_in);
@@ -198,8 +173,10 @@ impl IdentifyState {
             return Flow::Continue;
         }
         self.report.events += 1;
-        let Identified { records, error } =
-            pre.unwrap_or_else(|| identified(&self.step, self.channels, h, data));
+        let Identified { records, error } = done.unwrap_or_else(|| Identified {
+            records: vec![no_vehicle_record(h)],
+            error: Some(format!("event {}: not identified", h.event_id)),
+        });
         if let Some(e) = error {
             self.report.failures += 1;
             log_warn!("{e}");
@@ -294,7 +271,9 @@ where
     let input = ev.subscriber()?.forgetting_read_pages();
     input.update_connections()?;
     let output = ax.publisher()?;
-    let state = RefCell::new(IdentifyState::new(site)?);
+    let step = IdentifyStep::new(site)?;
+    let channels = site.channels.len();
+    let state = RefCell::new(IdentifyState::default());
     let threads = site.identify.stage_threads.max(1);
     if let Some(n) = resume.skip_through_event {
         state.borrow_mut().accounted_through(n);
@@ -314,8 +293,6 @@ where
             threads,
             capacity: (4 * threads).min(bus.event.subscriber_max_borrowed.max(1)),
         };
-        let step = Arc::clone(&state.borrow().step);
-        let channels = state.borrow().channels;
         let mut inlet = on_sample(&input, |first| {
             silence.heard();
             let report = pool.run(
@@ -336,9 +313,8 @@ where
                     if skipped(&h) {
                         return Flow::Continue;
                     }
-                    let (t_in, pre) = done.map_or((t_received, None), |(t, r)| (t, Some(r)));
-                    let flow =
-                        state.borrow_mut().on_event_identified(&h, s.payload(), &output, pre, t_in);
+                    let (t_in, done) = done.map_or((t_received, None), |(t, r)| (t, Some(r)));
+                    let flow = state.borrow_mut().on_event(&h, &output, done, t_in);
                     input.done_with(s.payload());
                     heap.after_input();
                     settings.pause_after_input();

@@ -58,8 +58,8 @@ struct Held<T, R> {
     result: Option<Option<R>>,
 }
 
-/// A finished job: its sequence number, whether a worker did it, and its result (or panic).
-type Done<R> = (u64, bool, std::thread::Result<R>);
+/// A job a worker finished: its sequence number and its result (or panic).
+type Done<R> = (u64, std::thread::Result<R>);
 
 impl InOrder {
     /// Works `first` and every item `next` gives while it gives them (`None`: nothing waiting
@@ -90,16 +90,19 @@ impl InOrder {
             let mut front = 0u64;
             let mut seq = 0u64;
             let mut first = Some(first);
-            let mut settle = |held: &mut VecDeque<Held<T, R>>, front: u64, (s, w, r): Done<R>| {
-                let r = r.unwrap_or_else(|p| std::panic::resume_unwind(p));
-                report.on_workers += u64::from(w);
+            let done = |held: &mut VecDeque<Held<T, R>>, front: u64, s: u64, r: R| {
                 if let Some(h) = held.get_mut((s - front) as usize) {
                     h.result = Some(Some(r));
                 }
             };
+            // A worker's: its panic is resumed here, as it would be one by one.
+            let mut settle = |held: &mut VecDeque<Held<T, R>>, front: u64, (s, r): Done<R>| {
+                report.on_workers += 1;
+                done(held, front, s, r.unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            };
             'run: loop {
-                while let Ok(done) = done_rx.try_recv() {
-                    settle(&mut held, front, done);
+                while let Ok(finished) = done_rx.try_recv() {
+                    settle(&mut held, front, finished);
                 }
                 while held.front().is_some_and(|h| h.result.is_some()) {
                     let Some(Held { item, result }) = held.pop_front() else { break };
@@ -121,11 +124,11 @@ impl InOrder {
                     seq += 1;
                 }
                 while workers.len() < workers_max && job_rx.len() > 1 {
-                    let (jobs, done) = (job_rx.clone(), done_tx.clone());
+                    let (jobs, results) = (job_rx.clone(), done_tx.clone());
                     workers.push(scope.spawn(move || {
                         for (s, job) in jobs {
                             let r = catch_unwind(AssertUnwindSafe(|| work(job)));
-                            if done.send((s, true, r)).is_err() {
+                            if results.send((s, r)).is_err() {
                                 break;
                             }
                         }
@@ -134,7 +137,7 @@ impl InOrder {
                     }));
                 }
                 if let Ok((s, job)) = job_rx.try_recv() {
-                    settle(&mut held, front, (s, false, Ok(work(job))));
+                    done(&mut held, front, s, work(job));
                 } else if held.front().is_some_and(|h| h.result.is_some()) {
                     // Taken just now and needing no work: emit it.
                     continue;
@@ -143,7 +146,7 @@ impl InOrder {
                 } else {
                     // Every queued job is at a worker's: wait for one.
                     match done_rx.recv() {
-                        Ok(done) => settle(&mut held, front, done),
+                        Ok(finished) => settle(&mut held, front, finished),
                         // Unreachable: this thread holds a sender.
                         Err(_) => break,
                     }
