@@ -15,8 +15,9 @@
 //!
 //! Threads (`identify.stage_threads`): when events are already waiting (a replay faster than
 //! real time, a backlog after a burst), they are identified on up to that many threads at
-//! once ([`InOrder`]: each thread that is done takes the next waiting event, a batch does not
-//! wait for its slowest); they are then handled in their order exactly as one by one (the
+//! once ([`InOrder`]'s pool: each thread that is done takes the next waiting event, a batch
+//! does not wait for its slowest; its worker threads are started once, at the first backlog,
+//! and stay for the stage's life); they are then handled in their order exactly as one by one (the
 //! identification of a window does not depend on any other), so the records and their order
 //! are the same for any thread count. A lone event is identified on the stage's thread. Each
 //! window is identified from a copy (≈0.1 MB, microseconds against the identification's
@@ -279,7 +280,14 @@ where
         state.borrow_mut().accounted_through(n);
     }
     ready();
-    let exit = {
+    let config =
+        InOrder { threads, capacity: (4 * threads).min(bus.event.subscriber_max_borrowed.max(1)) };
+    // `in` is when its identification began: a wait for a free thread is the hop's queueing,
+    // as a wait in the subscriber's buffer is.
+    let work = |(h, data): (EventHeader, Vec<f32>)| {
+        (clock::monotonic_ns(), identified(&step, channels, &h, &data))
+    };
+    let (exit, worker_cpu) = config.with_pool(work, |pool| {
         let heap = HeapTrim::default();
         let silence = Silence::new(
             "events (a quiet road, or the filter stage)",
@@ -288,10 +296,6 @@ where
         let skipped = |h: &EventHeader| {
             h.flags & event_flags::END_OF_STREAM == 0
                 && resume.skip_through_event.is_some_and(|n| h.event_id <= n)
-        };
-        let pool = InOrder {
-            threads,
-            capacity: (4 * threads).min(bus.event.subscriber_max_borrowed.max(1)),
         };
         let mut inlet = on_sample(&input, |first| {
             silence.heard();
@@ -305,9 +309,6 @@ where
                     (IdentifyState::needs_identification(&h) && !skipped(&h))
                         .then(|| (h, s.payload().to_vec()))
                 },
-                // `in` is when its identification began: a wait for a free thread is the
-                // hop's queueing, as a wait in the subscriber's buffer is.
-                |(h, data)| (clock::monotonic_ns(), identified(&step, channels, &h, &data)),
                 |(s, t_received), done| {
                     let h = *s.user_header();
                     if skipped(&h) {
@@ -321,10 +322,7 @@ where
                     flow
                 },
             );
-            let st = &mut state.borrow_mut().report;
-            st.identified_in_parallel += report.on_workers;
-            st.worker_cpu_s.0 += report.worker_cpu_s.0;
-            st.worker_cpu_s.1 += report.worker_cpu_s.1;
+            state.borrow_mut().report.identified_in_parallel += report.on_workers;
             report.flow
         });
         if resume.input_ended {
@@ -341,8 +339,10 @@ where
         } else if let Some(d) = settings.silence_warn {
             inlet = inlet.with_deadline(d, || silence.missed());
         }
-        run_stage(&mut [&mut inlet], settings)?
-    };
+        run_stage(&mut [&mut inlet], settings)
+    });
+    let exit = exit?;
+    state.borrow_mut().report.worker_cpu_s = worker_cpu;
     let state = state.into_inner();
     if state.report.end_of_stream {
         linger_after_end(&node, || ax.subscriber_count(), || output.serve_history());

@@ -1,32 +1,38 @@
 //! Work on waiting items spread over threads, handled in their arrival order.
 //!
-//! [`InOrder::run`] takes the items a stage finds waiting (`next`), does each one's work
-//! (`work`, on the calling thread or on one of up to `threads − 1` scoped worker threads), and
-//! hands every item with its result to `emit` strictly in arrival order, exactly as if the
-//! items had been worked one by one on the calling thread. The jobs wait in one queue that
-//! every thread takes from as soon as it is free: unlike a batch that takes `threads` items and
-//! waits for the slowest, no thread waits while another is at work and jobs are queued (with
-//! the identify stage's window costs, p50 ≈ 0.2 s and p99 ≈ 1 s, a batch of two kept a core
-//! idle for much of the time).
+//! [`Pool::run`] takes the items a stage finds waiting (`next`), does each one's work (`work`,
+//! on the calling thread or on one of up to `threads − 1` worker threads), and hands every
+//! item with its result to `emit` strictly in arrival order, exactly as if the items had been
+//! worked one by one on the calling thread. The jobs wait in one queue that every thread takes
+//! from as soon as it is free: unlike a batch that takes `threads` items and waits for the
+//! slowest, no thread waits while another is at work and jobs are queued (with the identify
+//! stage's window costs, p50 ≈ 0.2 s and p99 ≈ 1 s, a batch of two kept a core idle for much
+//! of the time).
 //!
 //! - The calling thread takes every waiting item it may hold, queues their jobs, then works
 //!   jobs from the queue itself, emitting what is done in order between two of its jobs.
-//! - Workers are started only when more than one job is queued: a lone item is worked on the
-//!   calling thread, so a live stage's latency and CPU accounting are those of one thread.
+//! - Workers are started only when more than one job is queued (a lone item is worked on the
+//!   calling thread, so a live stage's latency and CPU accounting are those of one thread),
+//!   and then stay, blocked on the empty queue, until [`InOrder::with_pool`]'s body returns:
+//!   one set of threads for the stage's whole life. Threads started and ended for every
+//!   backlog left their allocator's per-thread memory behind each time (mimalloc's thread
+//!   heaps, glibc's arenas): the 24 h no-kill soak read identify's private memory +6.4 %
+//!   with a worker per backlog under mimalloc, against −7.8 % on one thread.
 //! - At most `capacity` items are held at once (queued, at work, or done but waiting for an
 //!   earlier one): the stage's borrowed input samples.
-//! - [`InOrder::run`] returns only when every item taken has been emitted (or `emit` said
+//! - [`Pool::run`] returns only when every item taken has been emitted (or `emit` said
 //!   [`Flow::Stop`]) and none is waiting: no result is left between two input notifications.
 //! - A panic in a worker's `work` is resumed on the calling thread, as it would be one by one.
 
+use std::cell::{Cell, RefCell};
 use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::thread::ScopedJoinHandle;
+use std::thread::{Scope, ScopedJoinHandle};
 
 use bwim_bus::Flow;
-use crossbeam_channel as channel;
+use crossbeam_channel::{self as channel, Receiver, Sender};
 
-/// The threads and the bound on held items of [`InOrder::run`].
+/// The threads and the bound on held items of a [`Pool`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct InOrder {
     /// Threads that work at once, the calling one included (≥ 1).
@@ -35,20 +41,18 @@ pub struct InOrder {
     pub capacity: usize,
 }
 
-/// What one [`InOrder::run`] did.
+/// What one [`Pool::run`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InOrderReport {
     /// Why it returned: [`Flow::Stop`] when `emit` said so.
     pub flow: Flow,
     /// Items worked on a worker thread (beside the calling one).
     pub on_workers: u64,
-    /// CPU time of the worker threads (user, system; s), each started for this run.
-    pub worker_cpu_s: (f64, f64),
 }
 
 impl Default for InOrderReport {
     fn default() -> Self {
-        InOrderReport { flow: Flow::Continue, on_workers: 0, worker_cpu_s: (0.0, 0.0) }
+        InOrderReport { flow: Flow::Continue, on_workers: 0 }
     }
 }
 
@@ -61,108 +65,167 @@ struct Held<T, R> {
 /// A job a worker finished: its sequence number and its result (or panic).
 type Done<R> = (u64, std::thread::Result<R>);
 
+/// The job queue and the worker threads of [`InOrder::with_pool`], for its body's
+/// [`Pool::run`] calls.
+pub struct Pool<'scope, 'env, J, R> {
+    config: InOrder,
+    scope: &'scope Scope<'scope, 'env>,
+    work: &'scope (dyn Fn(J) -> R + Sync),
+    job_tx: Sender<(u64, J)>,
+    job_rx: Receiver<(u64, J)>,
+    done_tx: Sender<Done<R>>,
+    done_rx: Receiver<Done<R>>,
+    /// Each worker's handle; it returns its thread's CPU time when the queue closes.
+    workers: RefCell<Vec<ScopedJoinHandle<'scope, (f64, f64)>>>,
+    /// Sequence number of the next item taken, over every run.
+    seq: Cell<u64>,
+}
+
 impl InOrder {
-    /// Works `first` and every item `next` gives while it gives them (`None`: nothing waiting
-    /// now), and emits them in order. `prepare` says what work an item needs (`None`: none; its
-    /// `emit` gets `None`) as a value that can go to another thread.
-    pub fn run<T, J, R>(
+    /// Runs `body` with a [`Pool`] that does `work`; the pool's workers (started when first
+    /// needed) end when `body` returns. Returns `body`'s value and the workers' CPU time
+    /// (user, system; s: their whole lives, which are their work — idle, they are blocked).
+    pub fn with_pool<J, R, B>(
         &self,
-        first: T,
-        mut next: impl FnMut() -> Option<T>,
-        prepare: impl Fn(&T) -> Option<J>,
         work: impl Fn(J) -> R + Sync,
-        mut emit: impl FnMut(T, Option<R>) -> Flow,
-    ) -> InOrderReport
+        body: impl FnOnce(&Pool<'_, '_, J, R>) -> B,
+    ) -> (B, (f64, f64))
     where
         J: Send,
         R: Send,
     {
-        let workers_max = self.threads.max(1) - 1;
-        let capacity = self.capacity.max(1);
         let work = &work;
-        let mut report = InOrderReport::default();
         std::thread::scope(|scope| {
             let (job_tx, job_rx) = channel::unbounded::<(u64, J)>();
             let (done_tx, done_rx) = channel::unbounded::<Done<R>>();
-            let mut workers: Vec<ScopedJoinHandle<'_, (f64, f64)>> = Vec::new();
-            let mut held: VecDeque<Held<T, R>> = VecDeque::new();
-            // Sequence number of `held[0]`, and of the next item taken.
-            let mut front = 0u64;
-            let mut seq = 0u64;
-            let mut first = Some(first);
-            let done = |held: &mut VecDeque<Held<T, R>>, front: u64, s: u64, r: R| {
-                if let Some(h) = held.get_mut((s - front) as usize) {
-                    h.result = Some(Some(r));
-                }
+            let pool = Pool {
+                config: *self,
+                scope,
+                work,
+                job_tx,
+                job_rx,
+                done_tx,
+                done_rx,
+                workers: RefCell::new(Vec::new()),
+                seq: Cell::new(0),
             };
-            // A worker's: its panic is resumed here, as it would be one by one.
-            let mut settle = |held: &mut VecDeque<Held<T, R>>, front: u64, (s, r): Done<R>| {
+            let out = body(&pool);
+            (out, pool.finish())
+        })
+    }
+}
+
+impl<'scope, J: Send + 'scope, R: Send + 'scope> Pool<'scope, '_, J, R> {
+    /// Works `first` and every item `next` gives while it gives them (`None`: nothing waiting
+    /// now), and emits them in order. `prepare` says what work an item needs (`None`: none; its
+    /// `emit` gets `None`) as a value that can go to another thread.
+    pub fn run<T>(
+        &self,
+        first: T,
+        mut next: impl FnMut() -> Option<T>,
+        prepare: impl Fn(&T) -> Option<J>,
+        mut emit: impl FnMut(T, Option<R>) -> Flow,
+    ) -> InOrderReport {
+        let workers_max = self.config.threads.max(1) - 1;
+        let capacity = self.config.capacity.max(1);
+        let mut report = InOrderReport::default();
+        let mut held: VecDeque<Held<T, R>> = VecDeque::new();
+        // Sequence number of `held[0]`; earlier numbers are of runs that stopped (their late
+        // results are dropped).
+        let mut front = self.seq.get();
+        let mut first = Some(first);
+        let done = |held: &mut VecDeque<Held<T, R>>, front: u64, s: u64, r: R| {
+            if let Some(h) = s.checked_sub(front).and_then(|i| held.get_mut(i as usize)) {
+                h.result = Some(Some(r));
+            }
+        };
+        // A worker's: its panic is resumed here, as it would be one by one.
+        let mut settle = |held: &mut VecDeque<Held<T, R>>, front: u64, (s, r): Done<R>| {
+            if s >= front {
                 report.on_workers += 1;
-                done(held, front, s, r.unwrap_or_else(|p| std::panic::resume_unwind(p)));
-            };
-            'run: loop {
-                while let Ok(finished) = done_rx.try_recv() {
-                    settle(&mut held, front, finished);
-                }
-                while held.front().is_some_and(|h| h.result.is_some()) {
-                    let Some(Held { item, result }) = held.pop_front() else { break };
-                    front += 1;
-                    if emit(item, result.flatten()) == Flow::Stop {
-                        report.flow = Flow::Stop;
-                        break 'run;
-                    }
-                }
-                // Take what is waiting.
-                while held.len() < capacity {
-                    let Some(item) = first.take().or_else(&mut next) else { break };
-                    let job = prepare(&item);
-                    held.push_back(Held { item, result: job.is_none().then_some(None) });
-                    if let Some(job) = job {
-                        // Cannot fail: the receiver lives as long as the sender.
-                        let _ = job_tx.send((seq, job));
-                    }
-                    seq += 1;
-                }
-                while workers.len() < workers_max && job_rx.len() > 1 {
-                    let (jobs, results) = (job_rx.clone(), done_tx.clone());
-                    workers.push(scope.spawn(move || {
-                        for (s, job) in jobs {
-                            let r = catch_unwind(AssertUnwindSafe(|| work(job)));
-                            if results.send((s, r)).is_err() {
-                                break;
-                            }
-                        }
-                        // Started for this run: its own time is its work.
-                        crate::cpu::this_thread()
-                    }));
-                }
-                if let Ok((s, job)) = job_rx.try_recv() {
-                    done(&mut held, front, s, work(job));
-                } else if held.front().is_some_and(|h| h.result.is_some()) {
-                    // Taken just now and needing no work: emit it.
-                    continue;
-                } else if held.is_empty() {
-                    break;
-                } else {
-                    // Every queued job is at a worker's: wait for one.
-                    match done_rx.recv() {
-                        Ok(finished) => settle(&mut held, front, finished),
-                        // Unreachable: this thread holds a sender.
-                        Err(_) => break,
-                    }
+            }
+            done(held, front, s, r.unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        };
+        'run: loop {
+            while let Ok(finished) = self.done_rx.try_recv() {
+                settle(&mut held, front, finished);
+            }
+            while held.front().is_some_and(|h| h.result.is_some()) {
+                let Some(Held { item, result }) = held.pop_front() else { break };
+                front += 1;
+                if emit(item, result.flatten()) == Flow::Stop {
+                    report.flow = Flow::Stop;
+                    break 'run;
                 }
             }
-            // The workers end when the queue is closed and empty (after a stop, the jobs still
-            // queued are dropped).
-            drop(job_tx);
-            while job_rx.try_recv().is_ok() {}
-            for w in workers {
-                let (user, system) = w.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-                report.worker_cpu_s.0 += user;
-                report.worker_cpu_s.1 += system;
+            // Take what is waiting.
+            while held.len() < capacity {
+                let Some(item) = first.take().or_else(&mut next) else { break };
+                let job = prepare(&item);
+                held.push_back(Held { item, result: job.is_none().then_some(None) });
+                let seq = self.seq.get();
+                if let Some(job) = job {
+                    // Cannot fail: the pool holds a receiver.
+                    let _ = self.job_tx.send((seq, job));
+                }
+                self.seq.set(seq + 1);
             }
-        });
+            self.start_workers(workers_max);
+            if let Ok((s, job)) = self.job_rx.try_recv() {
+                done(&mut held, front, s, (self.work)(job));
+            } else if held.front().is_some_and(|h| h.result.is_some()) {
+                // Taken just now and needing no work: emit it.
+                continue;
+            } else if held.is_empty() {
+                break;
+            } else {
+                // Every queued job is at a worker's: wait for one.
+                match self.done_rx.recv() {
+                    Ok(finished) => settle(&mut held, front, finished),
+                    // Unreachable: the pool holds a sender.
+                    Err(_) => break,
+                }
+            }
+        }
+        if report.flow == Flow::Stop {
+            // The jobs still queued are dropped; the ones at a worker's finish and are
+            // dropped by the next run (`front`).
+            while self.job_rx.try_recv().is_ok() {}
+            self.seq.set(self.seq.get().max(front));
+        }
         report
+    }
+
+    /// Starts workers, up to `max`, while more than one job is queued.
+    fn start_workers(&self, max: usize) {
+        let mut workers = self.workers.borrow_mut();
+        while workers.len() < max && self.job_rx.len() > 1 {
+            let (jobs, results, work) = (self.job_rx.clone(), self.done_tx.clone(), self.work);
+            workers.push(self.scope.spawn(move || {
+                for (s, job) in jobs {
+                    let r = catch_unwind(AssertUnwindSafe(|| work(job)));
+                    if results.send((s, r)).is_err() {
+                        break;
+                    }
+                }
+                crate::cpu::this_thread()
+            }));
+        }
+    }
+
+    /// Closes the queue, joins the workers and sums their CPU time.
+    fn finish(self) -> (f64, f64) {
+        let Pool { job_tx, job_rx, workers, .. } = self;
+        // The workers end when the queue is closed and empty.
+        drop(job_tx);
+        while job_rx.try_recv().is_ok() {}
+        let mut cpu = (0.0, 0.0);
+        for w in workers.into_inner() {
+            let (user, system) = w.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+            cpu.0 += user;
+            cpu.1 += system;
+        }
+        cpu
     }
 }
 
@@ -197,19 +260,21 @@ mod tests {
         let first = queue.pop_front().expect("an item");
         let queue = RefCell::new(queue);
         let mut out = Vec::new();
-        let report = pool.run(
-            first,
-            || queue.borrow_mut().pop_front(),
-            |&ms| (ms >= 0).then_some(ms),
-            |ms| {
-                std::thread::sleep(Duration::from_millis(ms as u64));
-                ms * 10
-            },
-            |item, r| {
-                out.push((item, r));
-                Flow::Continue
-            },
-        );
+        let work = |ms: i64| {
+            std::thread::sleep(Duration::from_millis(ms as u64));
+            ms * 10
+        };
+        let (report, _) = pool.with_pool(work, |p| {
+            p.run(
+                first,
+                || queue.borrow_mut().pop_front(),
+                |&ms| (ms >= 0).then_some(ms),
+                |item, r| {
+                    out.push((item, r));
+                    Flow::Continue
+                },
+            )
+        });
         (out, report)
     }
 
@@ -238,19 +303,21 @@ mod tests {
         guarded(move || {
             let caller = std::thread::current().id();
             let on = RefCell::new(Vec::new());
-            let report = InOrder { threads: 4, capacity: 8 }.run(
-                7,
-                || None,
-                |&x| Some(x),
-                |x: i32| (x, std::thread::current().id()),
-                |_, r| {
-                    on.borrow_mut().push(r.map(|(_, t)| t));
-                    Flow::Continue
-                },
-            );
+            let work = |x: i32| (x, std::thread::current().id());
+            let (report, cpu) = InOrder { threads: 4, capacity: 8 }.with_pool(work, |p| {
+                p.run(
+                    7,
+                    || None,
+                    |&x| Some(x),
+                    |_, r| {
+                        on.borrow_mut().push(r.map(|(_, t)| t));
+                        Flow::Continue
+                    },
+                )
+            });
             assert_eq!(on.into_inner(), vec![Some(caller)]);
             assert_eq!(report.on_workers, 0);
-            assert_eq!(report.worker_cpu_s, (0.0, 0.0), "no worker was started");
+            assert_eq!(cpu, (0.0, 0.0), "no worker was started");
         });
     }
 
@@ -264,20 +331,22 @@ mod tests {
             let (tx, rx) = (std::sync::Mutex::new(tx), std::sync::Mutex::new(rx));
             let mut queue: VecDeque<i32> = [1, 2, 3].into_iter().collect();
             let mut out = Vec::new();
-            let report = InOrder { threads: 2, capacity: 8 }.run(
-                0,
-                || queue.pop_front(),
-                |&x| Some(x),
-                |x| match x {
-                    0 => rx.lock().is_ok_and(|rx| rx.recv_timeout(Duration::from_secs(30)).is_ok()),
-                    3 => tx.lock().is_ok_and(|tx| tx.send(()).is_ok()),
-                    _ => true,
-                },
-                |x, r| {
-                    out.push((x, r));
-                    Flow::Continue
-                },
-            );
+            let work = |x| match x {
+                0 => rx.lock().is_ok_and(|rx| rx.recv_timeout(Duration::from_secs(30)).is_ok()),
+                3 => tx.lock().is_ok_and(|tx| tx.send(()).is_ok()),
+                _ => true,
+            };
+            let (report, _) = InOrder { threads: 2, capacity: 8 }.with_pool(work, |p| {
+                p.run(
+                    0,
+                    || queue.pop_front(),
+                    |&x| Some(x),
+                    |x, r| {
+                        out.push((x, r));
+                        Flow::Continue
+                    },
+                )
+            });
             let t = Some(true);
             assert_eq!(out, vec![(0, t), (1, t), (2, t), (3, t)], "a thread waited in vain");
             // One item (the worker took the first) or three (the calling thread did).
@@ -290,14 +359,18 @@ mod tests {
         guarded(move || {
             let mut queue: VecDeque<i32> = (1..10).collect();
             let mut out = Vec::new();
-            let report = InOrder { threads: 3, capacity: 6 }.run(
-                0,
-                || queue.pop_front(),
-                |&x| Some(x),
-                |x| x,
-                |x, _| {
-                    out.push(x);
-                    if x == 4 { Flow::Stop } else { Flow::Continue }
+            let (report, _) = InOrder { threads: 3, capacity: 6 }.with_pool(
+                |x: i32| x,
+                |p| {
+                    p.run(
+                        0,
+                        || queue.pop_front(),
+                        |&x| Some(x),
+                        |x, _| {
+                            out.push(x);
+                            if x == 4 { Flow::Stop } else { Flow::Continue }
+                        },
+                    )
                 },
             );
             assert_eq!(out, vec![0, 1, 2, 3, 4]);
@@ -322,16 +395,18 @@ mod tests {
                 x
             };
             *held.borrow_mut() += 1;
-            InOrder { threads: 2, capacity: 3 }.run(
-                20,
-                take,
-                |&x| Some(x),
-                |ms| std::thread::sleep(Duration::from_millis(ms)),
-                |_, _| {
-                    *held.borrow_mut() -= 1;
-                    Flow::Continue
-                },
-            );
+            let work = |ms| std::thread::sleep(Duration::from_millis(ms));
+            InOrder { threads: 2, capacity: 3 }.with_pool(work, |p| {
+                p.run(
+                    20,
+                    take,
+                    |&x| Some(x),
+                    |_, _| {
+                        *held.borrow_mut() -= 1;
+                        Flow::Continue
+                    },
+                )
+            });
             assert_eq!(*held.borrow(), 0, "every item emitted");
             assert_eq!(*most.borrow(), 3, "held at most the capacity, and used it");
         });
@@ -342,19 +417,98 @@ mod tests {
     fn a_panic_in_a_worker_is_the_callers() {
         guarded(move || {
             let mut queue: VecDeque<i32> = [1, 2].into_iter().collect();
-            InOrder { threads: 2, capacity: 4 }.run(
-                0,
-                || queue.pop_front(),
-                |&x| Some(x),
-                |x| {
-                    if x == 0 {
-                        // The first item goes to the worker (another waits behind it).
-                        panic!("worker boom");
-                    }
-                    x
-                },
-                |_, _| Flow::Continue,
-            );
+            let work = |x| {
+                if x == 0 {
+                    // The first item goes to the worker (another waits behind it).
+                    panic!("worker boom");
+                }
+                x
+            };
+            InOrder { threads: 2, capacity: 4 }.with_pool(work, |p| {
+                p.run(0, || queue.pop_front(), |&x| Some(x), |_, _| Flow::Continue)
+            });
+        });
+    }
+
+    #[test]
+    fn the_workers_stay_for_every_run_and_their_time_is_counted_once() {
+        guarded(move || {
+            // Ten backlogs of four items, each worked by whichever thread is free: the
+            // workers are the same threads in every run (a pool per run would start new
+            // ones), and their CPU time is reported once, at the end.
+            let caller = std::thread::current().id();
+            let seen = std::sync::Mutex::new(std::collections::HashSet::new());
+            let work = |x: u64| {
+                let start = std::time::Instant::now();
+                let mut acc = x;
+                // Busy for 5 ms, so that the workers' time is more than nothing.
+                while start.elapsed() < Duration::from_millis(5) {
+                    acc = acc.wrapping_mul(6364136223846793005).wrapping_add(1);
+                }
+                if let Ok(mut s) = seen.lock() {
+                    s.insert(std::thread::current().id());
+                }
+                std::hint::black_box(acc);
+                x + 1
+            };
+            let mut out = Vec::new();
+            let (on_workers, cpu) = InOrder { threads: 3, capacity: 4 }.with_pool(work, |p| {
+                let mut on_workers = 0;
+                for run in 0..10u64 {
+                    let mut queue: VecDeque<u64> = (1..4).map(|k| 4 * run + k).collect();
+                    let report = p.run(
+                        4 * run,
+                        || queue.pop_front(),
+                        |&x| Some(x),
+                        |x, r| {
+                            out.push((x, r));
+                            Flow::Continue
+                        },
+                    );
+                    assert_eq!(report.flow, Flow::Continue);
+                    on_workers += report.on_workers;
+                }
+                on_workers
+            });
+            let expected: Vec<(u64, Option<u64>)> = (0..40).map(|x| (x, Some(x + 1))).collect();
+            assert_eq!(out, expected);
+            let seen = seen.into_inner().unwrap_or_default();
+            let workers = seen.iter().filter(|&&t| t != caller).count();
+            assert!(workers <= 2, "{workers} worker threads for a pool of 3 threads");
+            assert!(on_workers > 0, "no item went to a worker");
+            assert!(cpu.0 + cpu.1 > 0.0, "the workers' time: {cpu:?}");
+        });
+    }
+
+    #[test]
+    fn a_run_after_a_stop_drops_the_stopped_runs_late_results() {
+        guarded(move || {
+            // The first run stops at its first item while the worker still works the second
+            // (slow); the next run must not take that late result for one of its own items.
+            let work = |x: i32| {
+                if x == 1 {
+                    std::thread::sleep(Duration::from_millis(200));
+                }
+                x * 100
+            };
+            let mut out = Vec::new();
+            InOrder { threads: 2, capacity: 4 }.with_pool(work, |p| {
+                let mut queue: VecDeque<i32> = [1, 2].into_iter().collect();
+                let stop = p.run(0, || queue.pop_front(), |&x| Some(x), |_, _| Flow::Stop);
+                assert_eq!(stop.flow, Flow::Stop);
+                std::thread::sleep(Duration::from_millis(300));
+                let mut queue: VecDeque<i32> = [11, 12].into_iter().collect();
+                p.run(
+                    10,
+                    || queue.pop_front(),
+                    |&x| Some(x),
+                    |x, r| {
+                        out.push((x, r));
+                        Flow::Continue
+                    },
+                );
+            });
+            assert_eq!(out, vec![(10, Some(1000)), (11, Some(1100)), (12, Some(1200))]);
         });
     }
 }
