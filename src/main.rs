@@ -38,6 +38,10 @@ enum Command {
     Soak(cmd::soak::Args),
 }
 
+// mimalloc: no lock between threads, flat memory over a day (bwim_stages::heap says why).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {

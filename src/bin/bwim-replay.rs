@@ -1,5 +1,9 @@
 //! `bwim-replay`: see the `bwim_replay` crate.
 
+// mimalloc: no lock between threads, flat memory over a day (bwim_stages::heap says why).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     bwim_replay::main()
 }

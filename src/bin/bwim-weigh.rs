@@ -1,5 +1,9 @@
 //! `bwim-weigh`: the weigh stage process (see `bwim_stages::cli`).
 
+// mimalloc: no lock between threads, flat memory over a day (bwim_stages::heap says why).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     bwim_stages::cli::weigh_main()
 }

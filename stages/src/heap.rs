@@ -1,5 +1,18 @@
 //! Giving freed heap memory back to the system.
 //!
+//! **The allocator.** bwim's binaries (`bwim` and the stage processes, `src/main.rs` and
+//! `src/bin/`) allocate through mimalloc (`#[global_allocator]`, the `mimalloc` crate): its
+//! per-thread heaps take no lock, where glibc's one arena made identify's threads contend
+//! (session 29, `bwim bench --mode processes` alternated with the glibc build: 332–335×
+//! against 179–188× real time, identify 28 against 49–50 CPU s), and its memory stays flat
+//! over the 24 h no-kill soak (identify's private memory +1.3 %, the largest `rss_growth_pct`
+//! 2.9 %) once identify's worker threads live as long as the stage
+//! ([`crate::in_order::InOrder::with_pool`]; started anew for every backlog they left their
+//! thread heaps behind: +6.4 %). It holds more (identify ≈ 70 MB private against glibc's
+//! ≈ 26 MB). Its options come from `MIMALLOC_*` environment variables (mimalloc's own
+//! documentation). What follows is glibc's, which the library crates' other users (tests,
+//! examples, a host program) and the C code inside bwim's binaries (SQLite) still use.
+//!
 //! A stage's working set follows its backlog: the weigh stage holds the low-passed window of
 //! every event waiting for its axles, identify fits large matrices per event. glibc's
 //! allocator keeps what was freed for reuse, and fragmentation keeps most of it from ever
@@ -9,16 +22,16 @@
 //! system (a walk of the heap's free lists). Elsewhere than glibc it does nothing.
 //!
 //! [`one_arena`], called once as a stage process starts, makes glibc serve every thread from
-//! one arena: identify fits two events at once on scoped threads (`identify.stage_threads`),
-//! and each new thread may get an arena of its own, whose freed memory the next batch's thread
-//! does not reuse. The 24 h soak without kills (session 14): identify's resident memory
+//! one arena: each new thread may get an arena of its own, whose freed memory other threads
+//! do not reuse. The 24 h soak without kills (session 14): identify's resident memory
 //! +12.9 % with two threads against +0.02 % with one; with one arena for both (then by
 //! `MALLOC_ARENA_MAX=1`), +0.78 %, and the soak no slower (11.2 min against 11.7). The
-//! price, since identify's threads both fit all the time (session 28, [`crate::in_order`]):
+//! price, once identify's threads both fit all the time (session 28, [`crate::in_order`]):
 //! they contend for the arena's lock, identify 34–49 CPU s in `bwim bench --mode processes`
 //! against 25–27 with `MALLOC_ARENA_MAX=2`; but with two arenas the no-kill soak read
-//! identify's private memory +15 % (against −5.6 %), over the soak's 5 % target. So one
-//! arena, and the environment's `MALLOC_ARENA_MAX=2` where throughput matters more.
+//! identify's private memory +15 % (against −5.6 %), and +19.6 % still with the workers kept
+//! for the stage's life (session 29): fragmentation, not the threads' turnover. Hence
+//! mimalloc in the binaries.
 
 use std::cell::Cell;
 use std::time::{Duration, Instant};
