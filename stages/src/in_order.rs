@@ -188,10 +188,9 @@ impl<'scope, J: Send + 'scope, R: Send + 'scope> Pool<'scope, '_, J, R> {
             }
         }
         if report.flow == Flow::Stop {
-            // The jobs still queued are dropped; the ones at a worker's finish and are
-            // dropped by the next run (`front`).
+            // The jobs still queued are dropped; the ones at a worker's finish and their
+            // results are dropped by the next run, whose first number is past them.
             while self.job_rx.try_recv().is_ok() {}
-            self.seq.set(self.seq.get().max(front));
         }
         report
     }
