@@ -7,6 +7,7 @@
 
 mod pipeline_support;
 
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
@@ -99,9 +100,24 @@ fn sigkilled_stages_are_restarted_and_give_the_records_of_a_clean_run() {
         // The same traffic (flat out: the source ends in a second, identification is the
         // bottleneck): identify is killed once the first records are out, weigh once its
         // successor has delivered more, the filter (lingering after its end of stream) once
-        // the new weigher has.
+        // the new weigher has and the filter has said its end of stream (the source pauses
+        // while a stage restarts, so the filter may still be reading then; killed there, with
+        // no raw log, its queued samples are a gap, which the next test is about).
         let killed = ctx.path("killed.jsonl");
-        let child = start_run(ctx, &killed, &args);
+        let mut child = start_run(ctx, &killed, &args);
+        let (ended_tx, ended_rx) = std::sync::mpsc::channel::<()>();
+        let stderr = child.stderr.take().expect("piped stderr");
+        let log = std::thread::spawn(move || {
+            let mut all = String::new();
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if line.starts_with("bwim-filter: info: end of stream") {
+                    let _ = ended_tx.send(());
+                }
+                all.push_str(&line);
+                all.push('\n');
+            }
+            all
+        });
         wait_until("the first record", 120, || lines(&killed) >= 1);
         sigkill("identify", &ctx.prefix);
         let n = lines(&killed);
@@ -109,8 +125,10 @@ fn sigkilled_stages_are_restarted_and_give_the_records_of_a_clean_run() {
         sigkill("weigh", &ctx.prefix);
         let n = lines(&killed);
         wait_until("a record after the weigh restart", 120, || lines(&killed) > n);
+        ended_rx.recv_timeout(Duration::from_secs(120)).expect("the filter's end of stream");
         sigkill("filter", &ctx.prefix);
         let stdout = finish(child);
+        eprintln!("--- its log\n{}", log.join().unwrap_or_default());
         assert!(stdout.contains("stages restarted after a crash:"), "{stdout}");
         for stage in ["identify 1", "weigh 1", "filter 1"] {
             assert!(stdout.contains(stage), "{stage} restart not reported:\n{stdout}");
