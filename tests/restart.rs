@@ -71,12 +71,42 @@ fn start_run(ctx: &Ctx, records: &Path, args: &[&str]) -> Child {
 }
 
 fn finish(child: Child) -> String {
+    finish_followed(child, None)
+}
+
+/// [`finish`] for a run whose stderr [`follow_stderr`] took.
+fn finish_followed(child: Child, log: Option<std::thread::JoinHandle<String>>) -> String {
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let mut stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    if let Some(log) = log {
+        stderr.push_str(&log.join().unwrap_or_default());
+    }
     eprintln!("--- bwim run\n{stdout}\n{stderr}");
     assert!(out.status.success(), "bwim run failed ({}):\n{stdout}\n{stderr}", out.status);
     stdout
+}
+
+/// Reads `child`'s stderr as it comes: the receiver hears once per line starting with
+/// `prefix`; the handle gives the whole text once the stream closes.
+fn follow_stderr(
+    child: &mut Child,
+    prefix: &'static str,
+) -> (std::sync::mpsc::Receiver<()>, std::thread::JoinHandle<String>) {
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let stderr = child.stderr.take().expect("piped stderr");
+    let log = std::thread::spawn(move || {
+        let mut all = String::new();
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if line.starts_with(prefix) {
+                let _ = tx.send(());
+            }
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    (rx, log)
 }
 
 fn vehicles(records: &[VehicleRecord]) -> Vec<VehicleRecord> {
@@ -105,19 +135,7 @@ fn sigkilled_stages_are_restarted_and_give_the_records_of_a_clean_run() {
         // no raw log, its queued samples are a gap, which the next test is about).
         let killed = ctx.path("killed.jsonl");
         let mut child = start_run(ctx, &killed, &args);
-        let (ended_tx, ended_rx) = std::sync::mpsc::channel::<()>();
-        let stderr = child.stderr.take().expect("piped stderr");
-        let log = std::thread::spawn(move || {
-            let mut all = String::new();
-            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                if line.starts_with("bwim-filter: info: end of stream") {
-                    let _ = ended_tx.send(());
-                }
-                all.push_str(&line);
-                all.push('\n');
-            }
-            all
-        });
+        let (ended, log) = follow_stderr(&mut child, "bwim-filter: info: end of stream");
         wait_until("the first record", 120, || lines(&killed) >= 1);
         sigkill("identify", &ctx.prefix);
         let n = lines(&killed);
@@ -125,10 +143,9 @@ fn sigkilled_stages_are_restarted_and_give_the_records_of_a_clean_run() {
         sigkill("weigh", &ctx.prefix);
         let n = lines(&killed);
         wait_until("a record after the weigh restart", 120, || lines(&killed) > n);
-        ended_rx.recv_timeout(Duration::from_secs(120)).expect("the filter's end of stream");
+        ended.recv_timeout(Duration::from_secs(120)).expect("the filter's end of stream");
         sigkill("filter", &ctx.prefix);
-        let stdout = finish(child);
-        eprintln!("--- its log\n{}", log.join().unwrap_or_default());
+        let stdout = finish_followed(child, Some(log));
         assert!(stdout.contains("stages restarted after a crash:"), "{stdout}");
         for stage in ["identify 1", "weigh 1", "filter 1"] {
             assert!(stdout.contains(stage), "{stage} restart not reported:\n{stdout}");

@@ -342,13 +342,12 @@ where
         run_stage(&mut [&mut inlet], settings)
     });
     let exit = exit?;
-    state.borrow_mut().report.worker_cpu_s = worker_cpu;
-    let state = state.into_inner();
-    if state.report.end_of_stream {
+    let mut report = state.into_inner().report;
+    if report.end_of_stream {
         linger_after_end(&node, || ax.subscriber_count(), || output.serve_history());
     }
-    let mut report = state.report.clone();
     report.exit = Some(exit);
+    report.worker_cpu_s = worker_cpu;
     Ok(report)
 }
 

@@ -134,17 +134,15 @@ impl<'scope, J: Send + 'scope, R: Send + 'scope> Pool<'scope, '_, J, R> {
         // results are dropped).
         let mut front = self.seq.get();
         let mut first = Some(first);
+        // Whether item `s` is held (not one of a stopped run's) and so took the result.
         let done = |held: &mut VecDeque<Held<T, R>>, front: u64, s: u64, r: R| {
-            if let Some(h) = s.checked_sub(front).and_then(|i| held.get_mut(i as usize)) {
-                h.result = Some(Some(r));
-            }
+            let h = s.checked_sub(front).and_then(|i| held.get_mut(i as usize));
+            h.map(|h| h.result = Some(Some(r))).is_some()
         };
         // A worker's: its panic is resumed here, as it would be one by one.
         let mut settle = |held: &mut VecDeque<Held<T, R>>, front: u64, (s, r): Done<R>| {
-            if s >= front {
-                report.on_workers += 1;
-            }
-            done(held, front, s, r.unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            let r = r.unwrap_or_else(|p| std::panic::resume_unwind(p));
+            report.on_workers += u64::from(done(held, front, s, r));
         };
         'run: loop {
             while let Ok(finished) = self.done_rx.try_recv() {
@@ -172,6 +170,7 @@ impl<'scope, J: Send + 'scope, R: Send + 'scope> Pool<'scope, '_, J, R> {
             }
             self.start_workers(workers_max);
             if let Ok((s, job)) = self.job_rx.try_recv() {
+                // Taken in this run: always held.
                 done(&mut held, front, s, (self.work)(job));
             } else if held.front().is_some_and(|h| h.result.is_some()) {
                 // Taken just now and needing no work: emit it.
@@ -212,12 +211,12 @@ impl<'scope, J: Send + 'scope, R: Send + 'scope> Pool<'scope, '_, J, R> {
         }
     }
 
-    /// Closes the queue, joins the workers and sums their CPU time.
+    /// Closes the queue, joins the workers and sums their CPU time. The queue is empty here:
+    /// a run returns with every job it queued worked, or dropped after a stop.
     fn finish(self) -> (f64, f64) {
-        let Pool { job_tx, job_rx, workers, .. } = self;
-        // The workers end when the queue is closed and empty.
+        let Pool { job_tx, workers, .. } = self;
+        // The workers end when the queue is closed.
         drop(job_tx);
-        while job_rx.try_recv().is_ok() {}
         let mut cpu = (0.0, 0.0);
         for w in workers.into_inner() {
             let (user, system) = w.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
@@ -482,32 +481,57 @@ mod tests {
     #[test]
     fn a_run_after_a_stop_drops_the_stopped_runs_late_results() {
         guarded(move || {
-            // The first run stops at its first item while the worker still works the second
-            // (slow); the next run must not take that late result for one of its own items.
+            // Run 1 stops at its first item (0, needing no work) while the worker holds one of
+            // its jobs (1 or 2: the caller works the other for 200 ms, so the worker has
+            // surely taken one), blocked until run 2 is under way. Run 2's first item (10)
+            // releases it and waits for the late result to be sent, so that result arrives
+            // while run 2 still holds 11 and 12, which need no work: a pool that numbered run 2
+            // from 0 again would give the late result to 11 or 12 and emit it.
+            let caller = std::thread::current().id();
+            let (release_tx, release_rx) = crossbeam_channel::bounded::<()>(1);
+            let (late_tx, late_rx) = crossbeam_channel::bounded::<i32>(1);
+            let blocked_once = std::sync::atomic::AtomicBool::new(false);
+            let late = std::sync::Mutex::new(None);
             let work = |x: i32| {
-                if x == 1 {
-                    std::thread::sleep(Duration::from_millis(200));
+                let on_worker = std::thread::current().id() != caller;
+                if on_worker && !blocked_once.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                    let _ = release_rx.recv_timeout(Duration::from_secs(30));
+                    let _ = late_tx.send(x);
+                    return x * 100;
+                }
+                match x {
+                    1 | 2 => std::thread::sleep(Duration::from_millis(200)),
+                    10 => {
+                        let _ = release_tx.send(());
+                        let got = late_rx.recv_timeout(Duration::from_secs(30)).ok();
+                        *late.lock().unwrap_or_else(|p| p.into_inner()) = got;
+                        // The worker sends its result right after its work returns.
+                        std::thread::sleep(Duration::from_millis(50));
+                    }
+                    _ => {}
                 }
                 x * 100
             };
             let mut out = Vec::new();
             InOrder { threads: 2, capacity: 4 }.with_pool(work, |p| {
                 let mut queue: VecDeque<i32> = [1, 2].into_iter().collect();
-                let stop = p.run(0, || queue.pop_front(), |&x| Some(x), |_, _| Flow::Stop);
+                let needs = |&x: &i32| (x != 0).then_some(x);
+                let stop = p.run(0, || queue.pop_front(), needs, |_, _| Flow::Stop);
                 assert_eq!(stop.flow, Flow::Stop);
-                std::thread::sleep(Duration::from_millis(300));
                 let mut queue: VecDeque<i32> = [11, 12].into_iter().collect();
                 p.run(
                     10,
                     || queue.pop_front(),
-                    |&x| Some(x),
+                    |&x| (x == 10).then_some(x),
                     |x, r| {
                         out.push((x, r));
                         Flow::Continue
                     },
                 );
             });
-            assert_eq!(out, vec![(10, Some(1000)), (11, Some(1100)), (12, Some(1200))]);
+            let late = late.into_inner().unwrap_or_else(|p| p.into_inner());
+            assert!(matches!(late, Some(1 | 2)), "the worker held no job of run 1: {late:?}");
+            assert_eq!(out, vec![(10, Some(1000)), (11, None), (12, None)]);
         });
     }
 }
