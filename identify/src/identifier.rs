@@ -16,7 +16,8 @@
 //! 4. **Final fit per vehicle** on its own lane's chain, the other vehicles' axles present as
 //!    interferers (amplitudes fitted, times fixed), twice so that interferers use refined
 //!    times; the number of axles is chosen by the penalised criterion (prune insignificant,
-//!    add from the residual's matched filter), every position tested for an unresolved group.
+//!    add from the residual's matched filter), every position tested for an unresolved group
+//!    of up to `group_max_axles` axles.
 //!    A sub-axle (a split of a position, or an added axle closer than the VSSB resolution to
 //!    another) is judged by its own criterion (`group_split_penalty`, over the effective rows
 //!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]); a split, and every
@@ -1184,7 +1185,8 @@ impl Identifier {
             if g.len() == 1 {
                 return f.criterion(pen) < base.criterion(pen);
             }
-            self.split_wins(f, base)
+            g.len() <= s.group_max_axles
+                && self.split_wins(f, base)
                 && (!s.report_group_axles || self.plausible_group(fv, &f.amplitudes[0], g))
         };
         while best.vehicles[0].taus.len() < s.max_axles {
@@ -1218,7 +1220,7 @@ impl Identifier {
             let mut p = 0;
             while p < members.len() {
                 let mut accepted = false;
-                if members[p].len() < 4 {
+                if members[p].len() < s.group_max_axles {
                     for mut cand in split_candidates(&best.vehicles[0], &members[p], res) {
                         // Judged at the vehicle's fitted speed: a sub-axle may not buy its
                         // gain with a speed change (that is the misfit of bounce or of

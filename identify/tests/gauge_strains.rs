@@ -11,7 +11,7 @@
 mod common;
 
 use bwim_identify::{Identifier, VehicleAxles, Window};
-use bwim_site::{InfluenceLine, Site};
+use bwim_site::Site;
 use common::*;
 
 const XS: [f64; 4] = [8.0, 10.0, 12.0, 14.0];
@@ -24,27 +24,7 @@ fn site_with_lines(outer: bool) -> Site {
 
 /// As [`site_with_lines`], with the outer-axle test and the gauge speed each on or off.
 fn site_with(outer: bool, gauge_speed: bool) -> Site {
-    let beam = Beam::Simple(L);
-    let mut site = site(beam, &XS);
-    let dx = 0.05;
-    let n = (L / dx).round() as usize + 1;
-    for (lane_idx, lane) in site.lanes.clone().iter().enumerate() {
-        for name in &lane.vssb_channels {
-            let ch = site.channels.iter().find(|c| &c.name == name).unwrap().clone();
-            let share = lateral(lane_idx, ch.girder - 1) * STRAIN_PER_KNM;
-            site.weigh.influence_lines.push(InfluenceLine {
-                lane: lane.id,
-                channel: Some(ch.name.clone()),
-                x0_m: 0.0,
-                dx_m: dx,
-                microstrain_per_kn: (0..n)
-                    .map(|k| share * beam.il(ch.x_m, k as f64 * dx))
-                    .collect(),
-                source: "closed form".into(),
-                lateral_y_m: None,
-            });
-        }
-    }
+    let mut site = with_exact_lines(site(Beam::Simple(L), &XS), L);
     site.identify.outer_axle_test = outer;
     site.identify.gauge_speed = gauge_speed;
     site

@@ -338,6 +338,12 @@ pub struct IdentifySettings {
     /// road roughness, model error: a correlated residual) then buys little, while against
     /// white noise (ρ ≈ 0) the test is the plain BIC. Default on.
     pub group_split_effective_rows: bool,
+    /// Most axles of one group the split test and the add step build (a position of this many
+    /// fitted axles is not split further, and an added axle that would make it larger is
+    /// refused). Tandems and tridems are the groups of the EU's weights and dimensions rules
+    /// (Directive 96/53/EC) and of FHWA's classes; set 4 or more where quad-axle groups run
+    /// (heavy-haul trailers); 1 builds no sub-axles at all. Default 3.
+    pub group_max_axles: usize,
     /// Final fits of a window with several vehicles: each vehicle is fitted with the others
     /// as interferers at their latest fitted times, in turn, this many rounds (1..=10; one
     /// vehicle is fitted once). Each round costs a fit of every vehicle. Default 2: the
@@ -414,6 +420,7 @@ impl Default for IdentifySettings {
             group_axle_min_load_ratio: 0.4,
             group_split_penalty: 0.3,
             group_split_effective_rows: true,
+            group_max_axles: 3,
             interferer_passes: 2,
             stage_threads: 2,
         }
@@ -456,6 +463,12 @@ impl IdentifySettings {
         }
         if self.max_axles == 0 || self.max_axles > 64 {
             return Err(SiteError::invalid("identify.max_axles", "must be 1..=64"));
+        }
+        if !(1..=64).contains(&self.group_max_axles) {
+            return Err(SiteError::invalid(
+                "identify.group_max_axles",
+                format!("must be 1..=64, got {}", self.group_max_axles),
+            ));
         }
         if self.min_vehicle_axles == 0 || self.min_vehicle_axles > self.max_axles {
             return Err(SiteError::invalid(

@@ -132,7 +132,11 @@ fn a_negative_split_gap_is_rejected() {
 #[test]
 fn identify_counts_are_bounded() {
     // (key, values refused, a value taken, the default)
-    let cases = [("interferer_passes", [0, 11], 3, 2), ("stage_threads", [0, 9], 4, 2)];
+    let cases = [
+        ("interferer_passes", [0, 11], 3, 2),
+        ("stage_threads", [0, 9], 4, 2),
+        ("group_max_axles", [0, 65], 4, 3),
+    ];
     for (key, bad, good, default) in cases {
         let with = |n: i64| format!("{}\n[identify]\n{key} = {n}\n", paper_site_toml());
         for b in bad {
@@ -143,6 +147,7 @@ fn identify_counts_are_bounded() {
             let site = Site::from_toml_str(text).expect("valid");
             match key {
                 "interferer_passes" => site.identify.interferer_passes,
+                "group_max_axles" => site.identify.group_max_axles,
                 _ => site.identify.stage_threads,
             }
         };

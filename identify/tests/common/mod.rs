@@ -7,7 +7,7 @@
 
 use std::f64::consts::PI;
 
-use bwim_site::Site;
+use bwim_site::{InfluenceLine, Site};
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 
@@ -215,6 +215,33 @@ pub fn site(beam: Beam, xs: &[f64]) -> Site {
         );
     }
     Site::from_toml_str(&s).unwrap()
+}
+
+/// `site` with every chain gauge's exact line for a load in its lane (the closed-form moment
+/// line of a simple span of length `l` times the generator's lateral share and strain scale,
+/// tabulated every 5 cm): white noise is then the only misfit.
+pub fn with_exact_lines(mut site: Site, l: f64) -> Site {
+    let beam = Beam::Simple(l);
+    let dx = 0.05;
+    let n = (l / dx).round() as usize + 1;
+    for (lane_idx, lane) in site.lanes.clone().iter().enumerate() {
+        for name in &lane.vssb_channels {
+            let ch = site.channels.iter().find(|c| &c.name == name).unwrap().clone();
+            let share = lateral(lane_idx, ch.girder - 1) * STRAIN_PER_KNM;
+            site.weigh.influence_lines.push(InfluenceLine {
+                lane: lane.id,
+                channel: Some(ch.name.clone()),
+                x0_m: 0.0,
+                dx_m: dx,
+                microstrain_per_kn: (0..n)
+                    .map(|k| share * beam.il(ch.x_m, k as f64 * dx))
+                    .collect(),
+                source: "closed form".into(),
+                lateral_y_m: None,
+            });
+        }
+    }
+    site
 }
 
 /// Lateral share of girder g (0-based 0..4) for a vehicle in lane 0 or 1, or (2) on the
