@@ -20,7 +20,9 @@
 //!    of up to `group_max_axles` axles.
 //!    A sub-axle (a split of a position, or an added axle closer than the VSSB resolution to
 //!    another) is judged by its own criterion (`group_split_penalty`, over the effective rows
-//!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]); a split, and every
+//!    N·(1 − ρ)/(1 + ρ) of the residual: [`FitResult::effective_rows`]; a split it refuses
+//!    passes when its margin there and the outer-axle test's margin on the gauge strains sum
+//!    above zero, `group_split_gauges`); a split, and every
 //!    axle the matched filter adds (`add_axle_speed_held`), is judged with the speed held at
 //!    the fit's and refitted with it free once accepted. A split whose refit moves a sub-axle
 //!    beyond the VSSB resolution is a new position (`split_new_position`: the axle-count
@@ -1229,7 +1231,28 @@ impl Identifier {
                         cand.speed_free = false;
                         let Some(judged) = fit(&cand) else { continue };
                         if !self.split_wins(&judged, &best) {
-                            continue;
+                            // Refused on the isolated strains alone: the gauge strains'
+                            // evidence (the outer-axle test's margin) added to theirs.
+                            let joint = s.group_split_gauges && {
+                                let rows = if s.group_split_effective_rows {
+                                    best.effective_rows()
+                                } else {
+                                    best.n as f64
+                                };
+                                let iso = best.criterion_with_rows(s.group_split_penalty, rows)
+                                    - judged.criterion_with_rows(s.group_split_penalty, rows);
+                                self.gauge_margin(
+                                    ci,
+                                    run,
+                                    &best.vehicles[0],
+                                    &judged.vehicles[0],
+                                    &interferers,
+                                )
+                                .is_some_and(|g| iso + g > 0.0)
+                            };
+                            if !joint {
+                                continue;
+                            }
                         }
                         let Some(f) = refit_free(&judged) else { continue };
                         let m2 = group_members(&f.vehicles[0], res);
@@ -1265,7 +1288,10 @@ impl Identifier {
                             && fv.taus.len() <= s.max_axles
                             && self.plausible_axles(&f)
                             && (beats(&f, &best, pen, true)
-                                || (beyond && self.gauge_wins(ci, run, bv, fv, &interferers)));
+                                || (beyond
+                                    && self
+                                        .gauge_margin(ci, run, bv, fv, &interferers)
+                                        .is_some_and(|m| m > 0.0)));
                         let same_position = m2.len() == members.len()
                             && m2[p]
                                 .iter()
@@ -1391,38 +1417,40 @@ impl Identifier {
     /// times the BIC penalty 2·ln N of each added axle's time and load (N_eff the base fit's
     /// effective residual rows, N its samples).
     fn gauge_gain_passes(&self, base: &FitResult, cand: &FitResult, added: usize) -> bool {
-        let gain = base.effective_rows() * (base.rss / cand.rss.max(1e-300)).ln();
-        let bar = 2.0 * added as f64 * (base.n as f64 * base.block as f64).ln();
-        gain > self.settings.outer_axle_penalty * bar
+        self.gauge_gain_margin(base, cand, added) > 0.0
     }
 
-    /// Whether `cand`, the own vehicle of `base` with more axles (and its own speed and
-    /// passage times), beats it on the chain's gauge strains with the site's influence lines
-    /// by the outer-axle test's criterion ([`Self::gauge_gain_passes`]), both fits on the same
-    /// rows (the crop of `cand`), the speeds held. `false` without the lines or the outer-axle
-    /// test.
-    fn gauge_wins(
+    /// How far [`Self::gauge_gain_passes`]'s gain lies above its bar (negative: below).
+    fn gauge_gain_margin(&self, base: &FitResult, cand: &FitResult, added: usize) -> f64 {
+        let gain = base.effective_rows() * (base.rss / cand.rss.max(1e-300)).ln();
+        let bar = 2.0 * added as f64 * (base.n as f64 * base.block as f64).ln();
+        gain - self.settings.outer_axle_penalty * bar
+    }
+
+    /// How far `cand`, the own vehicle of `base` with more axles (and its own speed and passage
+    /// times), beats it on the chain's gauge strains with the site's influence lines by the
+    /// outer-axle test's criterion ([`Self::gauge_gain_margin`]; above 0: it passes), both fits
+    /// on the same rows (the crop of `cand`), the speeds held. `None` without the lines or the
+    /// outer-axle test, or when `cand` has no more axles.
+    fn gauge_margin(
         &self,
         ci: usize,
         run: &RunView<'_>,
         base: &VehicleModel,
         cand: &VehicleModel,
         interferers: &[VehicleModel],
-    ) -> bool {
+    ) -> Option<f64> {
         let s = &self.settings;
         if !s.outer_axle_test || cand.taus.len() <= base.taus.len() {
-            return false;
+            return None;
         }
-        let Some(crop) = self.gauge_crop(ci, run, cand) else { return false };
+        let crop = self.gauge_crop(ci, run, cand)?;
         let fit = |veh: &VehicleModel, osc| {
             self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop, osc)
         };
-        let Some((b, osc)) = self.with_vibration(s.outer_axle_vibration, |osc| fit(base, osc))
-        else {
-            return false;
-        };
-        let Some(c) = fit(cand, osc) else { return false };
-        self.gauge_gain_passes(&b, &c, cand.taus.len() - base.taus.len())
+        let (b, osc) = self.with_vibration(s.outer_axle_vibration, |osc| fit(base, osc))?;
+        let c = fit(cand, osc)?;
+        Some(self.gauge_gain_margin(&b, &c, cand.taus.len() - base.taus.len()))
     }
 
     /// The rows of a gauge fit of `veh` on chain `ci` (its axles' reach widened by

@@ -1,7 +1,8 @@
 //! What the chain's gauge strains with the site's influence lines add to the isolated fit: the
 //! outer-axle test (`identify.outer_axle_test`: a light steer axle that the isolated signals
-//! lose under noise is found, and a truck without such an axle gains none) and the gauge speed
-//! (`identify.gauge_speed`: the speed under noise closer to the truth).
+//! lose under noise is found, and a truck without such an axle gains none), the gauge speed
+//! (`identify.gauge_speed`: the speed under noise closer to the truth) and the gauges' evidence
+//! in the group split (`identify.group_split_gauges`).
 //!
 //! The site's per-channel lines here are the synthetic beam's closed-form moment lines times
 //! the generator's lateral share and strain scale, so they are the exact lines of the signals
@@ -130,4 +131,25 @@ fn the_gauge_speed_is_closer_under_noise() {
         sq_off += e_off * e_off;
     }
     assert!(sq_on.sqrt() < 0.4 * sq_off.sqrt(), "gauge speed (isolated alone):{line}");
+}
+
+/// `identify.group_split_gauges`: a tridem sub-axle the isolated strains refuse at 5 % noise
+/// is accepted on their evidence and the gauge strains' together. The 5-axle truck on the
+/// synthetic beam at 25 m/s (seed 1) and 30 m/s (seed 7): its tridem read whole with the
+/// gauges' evidence, as two sub-axles without. (Over seeds 1–10 at 20, 25 and 30 m/s and
+/// noise 5 and 8 %, 60 runs, the gauges' evidence resolved 10 tridems against 8, two runs
+/// reading fewer sub-axles: measured in session 30.)
+#[test]
+fn the_gauges_evidence_resolves_a_tridem_the_isolated_strains_refuse() {
+    let truck = Truck::five_axle();
+    for (v, seed) in [(25.0, 1u64), (30.0, 7)] {
+        let tridem = |gauges: bool| {
+            let mut site = site_with(true, true);
+            site.identify.group_split_gauges = gauges;
+            let out = identify(&site, &truck, v, 0.05, seed);
+            let r = main_record(&out).expect("the truck is found");
+            r.groups.last().map_or(0, Vec::len)
+        };
+        assert_eq!((tridem(true), tridem(false)), (3, 2), "{v} m/s, seed {seed}: (with, without)");
+    }
 }

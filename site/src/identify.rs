@@ -338,6 +338,15 @@ pub struct IdentifySettings {
     /// road roughness, model error: a correlated residual) then buys little, while against
     /// white noise (ρ ≈ 0) the test is the plain BIC. Default on.
     pub group_split_effective_rows: bool,
+    /// A split the isolated strains refuse (`group_split_penalty`) is accepted when its
+    /// margin there (the criterion's gain less its penalty) and its margin on the chain's gauge
+    /// strains with the site's lines (the outer-axle test's: gain over the effective rows less
+    /// `outer_axle_penalty` × 2 × ln N per added axle, the speed and the split's times held)
+    /// sum above zero: two independent looks at the same sub-axle, each too weak alone at 5 %
+    /// noise. A split that only absorbs the isolated fit's misfit gains little on the gauges,
+    /// whose residual on a rough road is smooth (few effective rows). Needs the lines and the
+    /// outer-axle test; default on (measured, `identify/NOTES.md` session 30).
+    pub group_split_gauges: bool,
     /// Most axles of one group the split test and the add step build (a position of this many
     /// fitted axles is not split further, and an added axle that would make it larger is
     /// refused). Tandems and tridems are the groups of the EU's weights and dimensions rules
@@ -420,6 +429,7 @@ impl Default for IdentifySettings {
             group_axle_min_load_ratio: 0.4,
             group_split_penalty: 0.3,
             group_split_effective_rows: true,
+            group_split_gauges: true,
             group_max_axles: 3,
             interferer_passes: 2,
             stage_threads: 2,
