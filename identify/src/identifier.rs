@@ -66,6 +66,14 @@ const COINCIDENT_M: f64 = 0.1;
 /// Most times the final fits are redone after [`Identifier::join_cut_vehicles`] joined two.
 const MAX_JOIN_ROUNDS: usize = 2;
 
+/// A gauge fit of an unsplit vehicle on `crop`, with the vibration it was fitted with
+/// ([`Identifier::cached_gauge_margin`]).
+struct GaugeBase {
+    crop: Rows,
+    fit: FitResult,
+    osc: Option<Oscillation>,
+}
+
 /// A vehicle's lateral estimate ([`Identifier::lateral_position`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Placement {
@@ -76,7 +84,7 @@ enum Placement {
 }
 
 /// The samples a fit uses: window samples `from..to`, averaged in blocks of `block`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Rows {
     from: usize,
     to: usize,
@@ -1223,6 +1231,9 @@ impl Identifier {
             while p < members.len() {
                 let mut accepted = false;
                 if members[p].len() < s.group_max_axles {
+                    // The gauge fit of the unsplit vehicle for `group_split_gauges`, made once
+                    // for the candidates that share its rows.
+                    let mut gauge_base: Option<GaugeBase> = None;
                     for mut cand in split_candidates(&best.vehicles[0], &members[p], res) {
                         // Judged at the vehicle's fitted speed: a sub-axle may not buy its
                         // gain with a speed change (that is the misfit of bounce or of
@@ -1230,29 +1241,23 @@ impl Identifier {
                         // the speed free.
                         cand.speed_free = false;
                         let Some(judged) = fit(&cand) else { continue };
-                        if !self.split_wins(&judged, &best) {
-                            // Refused on the isolated strains alone: the gauge strains'
-                            // evidence (the outer-axle test's margin) added to theirs.
-                            let joint = s.group_split_gauges && {
-                                let rows = if s.group_split_effective_rows {
-                                    best.effective_rows()
-                                } else {
-                                    best.n as f64
-                                };
-                                let iso = best.criterion_with_rows(s.group_split_penalty, rows)
-                                    - judged.criterion_with_rows(s.group_split_penalty, rows);
-                                self.gauge_margin(
-                                    ci,
-                                    run,
-                                    &best.vehicles[0],
-                                    &judged.vehicles[0],
-                                    &interferers,
-                                )
-                                .is_some_and(|g| iso + g > 0.0)
-                            };
-                            if !joint {
-                                continue;
-                            }
+                        let iso = self.split_margin(&judged, &best);
+                        // Refused on the isolated strains alone: the gauge strains' evidence
+                        // (the outer-axle test's margin) added to theirs.
+                        let wins = iso > 0.0
+                            || (s.group_split_gauges
+                                && self
+                                    .cached_gauge_margin(
+                                        ci,
+                                        run,
+                                        &mut gauge_base,
+                                        &best.vehicles[0],
+                                        &judged.vehicles[0],
+                                        &interferers,
+                                    )
+                                    .is_some_and(|g| iso + g > 0.0));
+                        if !wins {
+                            continue;
                         }
                         let Some(f) = refit_free(&judged) else { continue };
                         let m2 = group_members(&f.vehicles[0], res);
@@ -1408,19 +1413,14 @@ impl Identifier {
         let amps = &g.amplitudes[0];
         let k = if d > 0.0 { 0 } else { amps.len() - 1 };
         let top = amps.iter().fold(0.0, |m: f64, a| m.max(*a));
-        (self.gauge_gain_passes(&base, &g, 1) && amps[k] > s.min_relative_axle_load * top)
+        (self.gauge_gain_margin(&base, &g, 1) > 0.0 && amps[k] > s.min_relative_axle_load * top)
             .then_some(t)
     }
 
     /// The outer-axle test's criterion between two gauge fits on the same rows, `cand` with
-    /// `added` more axles than `base`: N_eff·ln(RSS_base/RSS_cand) above `outer_axle_penalty`
-    /// times the BIC penalty 2·ln N of each added axle's time and load (N_eff the base fit's
-    /// effective residual rows, N its samples).
-    fn gauge_gain_passes(&self, base: &FitResult, cand: &FitResult, added: usize) -> bool {
-        self.gauge_gain_margin(base, cand, added) > 0.0
-    }
-
-    /// How far [`Self::gauge_gain_passes`]'s gain lies above its bar (negative: below).
+    /// `added` more axles than `base`: how far N_eff·ln(RSS_base/RSS_cand) lies above
+    /// `outer_axle_penalty` times the BIC penalty 2·ln N of each added axle's time and load
+    /// (N_eff the base fit's effective residual rows, N its samples; above 0: it passes).
     fn gauge_gain_margin(&self, base: &FitResult, cand: &FitResult, added: usize) -> f64 {
         let gain = base.effective_rows() * (base.rss / cand.rss.max(1e-300)).ln();
         let bar = 2.0 * added as f64 * (base.n as f64 * base.block as f64).ln();
@@ -1429,13 +1429,28 @@ impl Identifier {
 
     /// How far `cand`, the own vehicle of `base` with more axles (and its own speed and passage
     /// times), beats it on the chain's gauge strains with the site's influence lines by the
-    /// outer-axle test's criterion ([`Self::gauge_gain_margin`]; above 0: it passes), both fits
-    /// on the same rows (the crop of `cand`), the speeds held. `None` without the lines or the
-    /// outer-axle test, or when `cand` has no more axles.
+    /// outer-axle test's criterion ([`Self::gauge_gain_margin`]), both fits on the same rows
+    /// (the crop of `cand`), the speeds held. `None` without the lines or the outer-axle test,
+    /// or when `cand` has no more axles.
     fn gauge_margin(
         &self,
         ci: usize,
         run: &RunView<'_>,
+        base: &VehicleModel,
+        cand: &VehicleModel,
+        interferers: &[VehicleModel],
+    ) -> Option<f64> {
+        self.cached_gauge_margin(ci, run, &mut None, base, cand, interferers)
+    }
+
+    /// [`Self::gauge_margin`] with `cache`, the gauge fit of `base` on the rows of an earlier
+    /// candidate (and its vibration): taken again when `cand`'s rows are the same, replaced
+    /// otherwise. The caller keeps it for one `base` and one set of `interferers`.
+    fn cached_gauge_margin(
+        &self,
+        ci: usize,
+        run: &RunView<'_>,
+        cache: &mut Option<GaugeBase>,
         base: &VehicleModel,
         cand: &VehicleModel,
         interferers: &[VehicleModel],
@@ -1448,9 +1463,13 @@ impl Identifier {
         let fit = |veh: &VehicleModel, osc| {
             self.gauge_fit_held(ci, run, veh.v, veh.taus.clone(), interferers, crop, osc)
         };
-        let (b, osc) = self.with_vibration(s.outer_axle_vibration, |osc| fit(base, osc))?;
-        let c = fit(cand, osc)?;
-        Some(self.gauge_gain_margin(&b, &c, cand.taus.len() - base.taus.len()))
+        if !cache.as_ref().is_some_and(|c| c.crop == crop) {
+            let (fit, osc) = self.with_vibration(s.outer_axle_vibration, |osc| fit(base, osc))?;
+            *cache = Some(GaugeBase { crop, fit, osc });
+        }
+        let b = cache.as_ref()?;
+        let c = fit(cand, b.osc)?;
+        Some(self.gauge_gain_margin(&b.fit, &c, cand.taus.len() - base.taus.len()))
     }
 
     /// The rows of a gauge fit of `veh` on chain `ci` (its axles' reach widened by
@@ -1530,11 +1549,17 @@ impl Identifier {
     }
 
     /// Whether `split`, `base` with one more sub-axle in a position, beats it by the group
-    /// split's criterion: `group_split_penalty`, and the likelihood over `base`'s effective
-    /// residual rows with `group_split_effective_rows`.
+    /// split's criterion ([`Self::split_margin`] above 0).
     fn split_wins(&self, split: &FitResult, base: &FitResult) -> bool {
+        self.split_margin(split, base) > 0.0
+    }
+
+    /// How far `split` beats `base` by the group split's criterion: `group_split_penalty`,
+    /// and the likelihood over `base`'s effective residual rows with
+    /// `group_split_effective_rows`.
+    fn split_margin(&self, split: &FitResult, base: &FitResult) -> f64 {
         let s = &self.settings;
-        beats(split, base, s.group_split_penalty, s.group_split_effective_rows)
+        margin(split, base, s.group_split_penalty, s.group_split_effective_rows)
     }
 
     /// Spacing below which consecutive axles are one reported position (m).
@@ -2032,12 +2057,17 @@ impl Identifier {
     }
 }
 
-/// Whether fit `cand` has a lower criterion than `base` at `penalty`
-/// ([`FitResult::criterion_with_rows`]), the likelihood over `base`'s effective residual rows
-/// when `effective_rows`, else over its N rows.
+/// Whether fit `cand` has a lower criterion than `base` at `penalty` ([`margin`] above 0).
 fn beats(cand: &FitResult, base: &FitResult, penalty: f64, effective_rows: bool) -> bool {
+    margin(cand, base, penalty, effective_rows) > 0.0
+}
+
+/// How far fit `cand`'s criterion at `penalty` ([`FitResult::criterion_with_rows`]) lies below
+/// `base`'s, the likelihood over `base`'s effective residual rows when `effective_rows`, else
+/// over its N rows.
+fn margin(cand: &FitResult, base: &FitResult, penalty: f64, effective_rows: bool) -> f64 {
     let rows = if effective_rows { base.effective_rows() } else { base.n as f64 };
-    cand.criterion_with_rows(penalty, rows) < base.criterion_with_rows(penalty, rows)
+    base.criterion_with_rows(penalty, rows) - cand.criterion_with_rows(penalty, rows)
 }
 
 /// `own` (vehicle 0 of a fit) followed by the fixed `interferers`.
