@@ -384,7 +384,7 @@ impl Problem<'_> {
     }
 
     /// Linear parameters per axle.
-    fn per_axle(&self) -> usize {
+    pub(crate) fn per_axle(&self) -> usize {
         self.groups.len() * self.terms()
     }
 

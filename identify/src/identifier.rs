@@ -74,6 +74,17 @@ struct GaugeBase {
     osc: Option<Oscillation>,
 }
 
+/// Where the outer-axle test's extra axle may lie ([`Identifier::outer_axle`]): at a
+/// spacing d ∈ [`d_lo`, `d_hi`] (m) from the axle passing at `t_a`, time t_a + sign·d/v,
+/// inserted at index `k` of the vehicle's axles.
+struct Region {
+    t_a: f64,
+    sign: f64,
+    d_lo: f64,
+    d_hi: f64,
+    k: usize,
+}
+
 /// A vehicle's lateral estimate ([`Identifier::lateral_position`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Placement {
@@ -1358,63 +1369,154 @@ impl Identifier {
             |taus: Vec<f64>, osc| self.gauge_fit_held(ci, run, v, taus, interferers, crop, osc);
         let (base, osc) =
             self.with_vibration(s.outer_axle_vibration, |osc| held(veh.taus.clone(), osc))?;
-        // The extra axle at spacing d (m) ahead of the first axle (d < 0: behind the last):
-        // its passage time and index among the axles.
-        let at = |d: f64| {
-            let t = if d > 0.0 { first - d / v } else { last - d / v };
-            (t, if d > 0.0 { 0 } else { veh.taus.len() })
-        };
-        // A coarse search on both sides, then a fifth of its step around the best: the
-        // residual is smooth in d (the lines span the bridge). Each spacing's fit is the base
-        // fit's one-axle update (`Problem::scan_added_axle`); (d, RSS) of those with a
-        // positive load.
+        // Where the extra axle may lie ([`Region`]): spacings d ∈ [d_lo, d_hi] from an axle
+        // passing at t_a, on a lattice d = d_lo + j·step/5 (time t_a + sign·d/v, inserted at
+        // index k): ahead of the first axle and behind the last (d_lo = `min_axle_spacing_m`,
+        // d_hi = `max_axle_spacing_m`), and with `outer_axle_inner` inside every spacing
+        // wide enough to hold an axle beyond the VSSB resolution of both neighbours.
         let step = s.outer_axle_step_m;
+        let fine_step = step / 5.0;
         let (d_min, d_max) = (s.min_axle_spacing_m, s.max_axle_spacing_m);
-        let search = |fit_at: &dyn Fn(f64) -> Option<AddedAxle>| {
-            let scan = |ds: &[f64]| -> Vec<(f64, f64)> {
-                let fit = |d: f64| fit_at(at(d).0).filter(|f| f.amplitude > 0.0);
-                ds.iter().filter_map(|&d| fit(d).map(|f| (d, f.rss))).collect()
-            };
-            let mut coarse = Vec::new();
-            for sign in [1.0, -1.0] {
-                let mut d = d_min;
-                while d <= d_max {
-                    coarse.push(sign * d);
-                    d += step;
+        let n = veh.taus.len();
+        let mut regions = vec![
+            Region { t_a: first, sign: -1.0, d_lo: d_min, d_hi: d_max, k: 0 },
+            Region { t_a: last, sign: 1.0, d_lo: d_min, d_hi: d_max, k: n },
+        ];
+        if s.outer_axle_inner {
+            // Inside, a position of its own: beyond the VSSB resolution of both neighbours
+            // (a sub-axle is the group split's to judge).
+            let d_lo = d_min.max(self.group_spacing(ci));
+            for (i, w) in veh.taus.windows(2).enumerate() {
+                let spacing = (w[1] - w[0]) * v;
+                if spacing >= 2.0 * d_lo {
+                    let d_hi = spacing - d_lo;
+                    regions.push(Region { t_a: w[0], sign: 1.0, d_lo, d_hi, k: i + 1 });
                 }
             }
-            let mut cands = scan(&coarse);
-            let d0 = cands.iter().min_by(|a, b| a.1.total_cmp(&b.1))?.0;
-            let fine: Vec<f64> = (-4..=4)
-                .filter(|&i| i != 0)
-                .map(|i| d0 + i as f64 * step / 5.0)
-                .filter(|d| (d_min..=d_max).contains(&d.abs()) && d.signum() == d0.signum())
+        }
+        let j_max = |r: &Region| ((r.d_hi - r.d_lo) / fine_step + 1e-9).floor().max(0.0) as usize;
+        let time = |r: usize, j: usize| {
+            let reg = &regions[r];
+            reg.t_a + reg.sign * (reg.d_lo + j as f64 * fine_step) / v
+        };
+        // With `outer_axle_joint` the isolated strains' gain at every lattice point, which
+        // the candidates' scores add to the gauges'.
+        let (iso, iso_bar): (Option<Vec<Vec<f64>>>, f64) = if s.outer_axle_joint {
+            let times: Vec<f64> = (0..regions.len())
+                .flat_map(|r| (0..=j_max(&regions[r])).map(move |j| (r, j)))
+                .map(|(r, j)| time(r, j))
                 .collect();
-            cands.extend(scan(&fine));
-            Some(cands)
+            match self.isolated_added_gains(ci, run, veh, interferers, &times) {
+                Some((g, bar)) => {
+                    let mut it = g.into_iter();
+                    let per: Vec<Vec<f64>> =
+                        regions.iter().map(|r| it.by_ref().take(j_max(r) + 1).collect()).collect();
+                    (Some(per), bar)
+                }
+                None => (None, 0.0),
+            }
+        } else {
+            (None, 0.0)
         };
         let (ctx, basis, proj) = (&self.chains[ci], run.gauge?, run.gauge_proj.as_ref()?);
         let all = with_interferers(VehicleModel::fixed(v, veh.taus.clone()), interferers);
         let model = Model { oscillation: osc, ..self.model(Some(crop)) };
+        // A candidate's score: the gauges' RSS, or with the isolated gains the joint
+        // evidence's negative, −(N_eff·ln(RSS₀/RSS) + isolated gain); lower is better.
+        let (rss0, neff0) = (base.rss.max(1e-300), base.effective_rows());
+        let score = |r: usize, j: usize, rss: f64| match &iso {
+            Some(g) => -(neff0 * (rss0 / rss.max(1e-300)).ln() + g[r][j]),
+            None => rss,
+        };
+        // A coarse search over every region (every fifth lattice point), then the lattice
+        // around the best: the residual is smooth in d (the lines span the bridge). Each
+        // candidate's fit is the base fit's one-axle update (`Problem::scan_added_axle`);
+        // (region, lattice point, score) of those with a positive load.
+        let search = |fit_at: &dyn Fn(f64) -> Option<AddedAxle>| {
+            let scan = |pts: &[(usize, usize)]| -> Vec<(usize, usize, f64)> {
+                let fit = |r, j| fit_at(time(r, j)).filter(|f| f.amplitude > 0.0);
+                pts.iter()
+                    .filter_map(|&(r, j)| fit(r, j).map(|f| (r, j, score(r, j, f.rss))))
+                    .collect()
+            };
+            let coarse: Vec<(usize, usize)> = (0..regions.len())
+                .flat_map(|r| (0..=j_max(&regions[r])).step_by(5).map(move |j| (r, j)))
+                .collect();
+            let mut cands = scan(&coarse);
+            let &(r0, j0, _) = cands.iter().min_by(|a, b| a.2.total_cmp(&b.2))?;
+            let fine: Vec<(usize, usize)> = (-4..=4_i64)
+                .filter(|&i| i != 0)
+                .filter_map(|i| usize::try_from(j0 as i64 + i).ok())
+                .filter(|&j| j <= j_max(&regions[r0]))
+                .map(|j| (r0, j))
+                .collect();
+            cands.extend(scan(&fine));
+            Some(cands)
+        };
         let mut cands = self.with_problem((ctx, basis, proj), &all, v, model, |p| {
             p.scan_added_axle(&all, 0, search).flatten()
         })?;
         // The best by the updates, confirmed by its full fit (which may, where the updates
         // cannot, give up an interferer's columns): the next best when its load is not
         // positive there.
-        cands.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let found = cands.iter().take(3).find_map(|&(d, _)| {
-            let (t, k) = at(d);
+        cands.sort_by(|a, b| a.2.total_cmp(&b.2));
+        let found = cands.iter().take(3).find_map(|&(r, j, _)| {
+            let (t, k) = (time(r, j), regions[r].k);
             let mut taus = veh.taus.clone();
             taus.insert(k, t);
-            held(taus, osc).filter(|g| g.amplitudes[0][k] > 0.0).map(|g| (d, t, g))
+            held(taus, osc).filter(|g| g.amplitudes[0][k] > 0.0).map(|g| (r, j, k, t, g))
         });
-        let (d, t, g) = found?;
+        let (r, j, k, t, g) = found?;
+        let margin = self.gauge_gain_margin(&base, &g, 1);
+        // With the isolated strains' evidence, the two looks' margins must sum above zero
+        // too (the isolated one against the axle count's criterion): a phantom where both
+        // have a little of the noise's gain passes neither alone.
+        let joint_ok = iso.as_ref().is_none_or(|gains| margin + gains[r][j] - iso_bar > 0.0);
         let amps = &g.amplitudes[0];
-        let k = if d > 0.0 { 0 } else { amps.len() - 1 };
         let top = amps.iter().fold(0.0, |m: f64, a| m.max(*a));
-        (self.gauge_gain_margin(&base, &g, 1) > 0.0 && amps[k] > s.min_relative_axle_load * top)
-            .then_some(t)
+        (margin > 0.0 && joint_ok && amps[k] > s.min_relative_axle_load * top).then_some(t)
+    }
+
+    /// The isolated strains' evidence for one more axle of `veh` (speed and passage times
+    /// held, with the `interferers`) at each of `times` (its passage at s_ref): N_eff·ln(RSS₀ /
+    /// RSS₁) of the held fit's one-axle update ([`Problem::scan_added_axle`]) on rows that
+    /// cover `veh`'s axles widened by `max_axle_spacing_m`, N_eff the held fit's effective
+    /// rows; 0 where the update's load is not positive or its columns vanish. `None` when the
+    /// held fit fails.
+    fn isolated_added_gains(
+        &self,
+        ci: usize,
+        run: &RunView<'_>,
+        veh: &VehicleModel,
+        interferers: &[VehicleModel],
+        times: &[f64],
+    ) -> Option<(Vec<f64>, f64)> {
+        let ctx = &self.chains[ci];
+        let n = run.iso_proj.first()?.len();
+        let own = VehicleModel::fixed(veh.v, veh.taus.clone());
+        let reach = self.settings.max_axle_spacing_m;
+        let (from, to) = self.crop_for(ctx, run.iso, std::slice::from_ref(&own), veh.v, reach, n);
+        let crop = Rows { from, to, block: self.fit_block(ctx, veh.v, false) };
+        let all = with_interferers(own, interferers);
+        let model = self.model(Some(crop));
+        self.with_problem((ctx, run.iso, &run.iso_proj), &all, veh.v, model, |p| {
+            let base = p.fit(&all)?;
+            let (rss0, neff) = (base.rss.max(1e-300), base.effective_rows());
+            let bar = self.settings.outer_axle_penalty
+                * p.per_axle() as f64
+                * (base.n as f64 * base.block as f64).ln();
+            let gains = p.scan_added_axle(&all, 0, |one| {
+                times
+                    .iter()
+                    .map(|&t| {
+                        one(t)
+                            .filter(|a| a.amplitude > 0.0)
+                            .map_or(0.0, |a| neff * (rss0 / a.rss.max(1e-300)).ln().max(0.0))
+                    })
+                    .collect()
+            })?;
+            Some((gains, bar))
+        })
     }
 
     /// The outer-axle test's criterion between two gauge fits on the same rows, `cand` with

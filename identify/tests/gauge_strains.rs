@@ -1,8 +1,10 @@
 //! What the chain's gauge strains with the site's influence lines add to the isolated fit: the
 //! outer-axle test (`identify.outer_axle_test`: a light steer axle that the isolated signals
 //! lose under noise is found, and a truck without such an axle gains none), the gauge speed
-//! (`identify.gauge_speed`: the speed under noise closer to the truth) and the gauges' evidence
-//! in the group split (`identify.group_split_gauges`).
+//! (`identify.gauge_speed`: the speed under noise closer to the truth), the gauges' evidence
+//! in the group split (`identify.group_split_gauges`), and the outer-axle test placed on both
+//! looks' evidence (`identify.outer_axle_joint`) and searching inside the vehicle
+//! (`identify.outer_axle_inner`).
 //!
 //! The site's per-channel lines here are the synthetic beam's closed-form moment lines times
 //! the generator's lateral share and strain scale, so they are the exact lines of the signals
@@ -49,9 +51,19 @@ fn main_record(out: &[VehicleAxles]) -> Option<&VehicleAxles> {
 #[test]
 fn a_light_steer_axle_lost_under_noise_is_found_on_the_gauge_strains() {
     // The HS20 truck's 35.6 kN steer ahead of two 142.3 kN axles, noise 10 % of the passage
-    // RMS: the isolated fit alone loses the steer in most runs (here: in all six).
+    // RMS: the isolated fit alone loses the steer in most runs (here: in all six). With
+    // `outer_axle_joint` (the axle placed where the gauges' and the isolated strains'
+    // evidence together are largest) the same holds.
+    for joint in [false, true] {
+        light_steer_found(joint);
+    }
+}
+
+fn light_steer_found(joint: bool) {
     let truck = Truck::three_axle();
-    let (on, off) = (site_with_lines(true), site_with_lines(false));
+    let (mut on, mut off) = (site_with_lines(true), site_with_lines(false));
+    on.identify.outer_axle_joint = joint;
+    off.identify.outer_axle_joint = joint;
     let (mut found_on, mut found_off) = (0, 0);
     let mut steer_err = Vec::new();
     let seeds = 1..=6u64;
@@ -72,9 +84,63 @@ fn a_light_steer_axle_lost_under_noise_is_found_on_the_gauge_strains() {
     }
     let n = seeds.count();
     assert!(found_off < n, "the isolated fit alone found every steer: the case tests nothing");
-    assert_eq!(found_on, n, "steer found in {found_on} of {n} runs (without the test {found_off})");
+    assert_eq!(
+        found_on, n,
+        "joint {joint}: steer found in {found_on} of {n} runs (without the test {found_off})"
+    );
     let mean = steer_err.iter().sum::<f64>() / n as f64;
-    assert!(mean < 0.5, "mean steer spacing error {mean:.2} m: {steer_err:?}");
+    assert!(mean < 0.5, "joint {joint}: mean steer spacing error {mean:.2} m: {steer_err:?}");
+}
+
+/// `identify.outer_axle_inner`: a 2-axle truck (24.5 / 49 kN) following the HS20 truck (35.6
+/// / 2 × 142.3 kN) 5 m behind its last axle, one vehicle to the identification (the class
+/// split parts them later): the follower's light steer between the leader's heavy tandem and
+/// its own rear axle is lost under 5 % noise in most runs, its rear axle read 12.9 m behind
+/// the leader. With the search inside the vehicle's spacings every axle is found in most runs
+/// (measured, seeds 1–10: 9 of 10 at 15 and at 20 m/s, against 3 and 5 without), the steer
+/// within half a metre of its place.
+#[test]
+fn a_following_trucks_light_steer_is_found_inside_the_vehicle() {
+    let beam = Beam::Simple(L);
+    let (lead, follower) = (Truck::three_axle(), Truck::two_axle());
+    let (mut found, mut errs) = ([0usize; 2], Vec::new());
+    let runs = [15.0, 20.0].iter().flat_map(|&v| (1..=10u64).map(move |seed| (v, seed)));
+    for (v, seed) in runs.clone() {
+        for inner in [false, true] {
+            let mut site = site_with_lines(true);
+            site.identify.outer_axle_inner = inner;
+            let gap_m = 5.0;
+            let p = vec![
+                Passage::steady(lead.clone(), 0, v, 0.4),
+                Passage::steady(follower.clone(), 0, v, 0.4 + (lead.length() + gap_m) / v),
+            ];
+            let d = duration(beam, &p);
+            let dy = Dynamics { noise: 0.05, seed, ..Dynamics::none() };
+            let data = generate(beam, &site, &p, dy, d);
+            let id = Identifier::new(&site).expect("identifier");
+            let out = id.identify(&Window::raw(site.sample_rate_hz, &data)).expect("identify");
+            let lane1: Vec<&VehicleAxles> = out.iter().filter(|r| r.lane == 1).collect();
+            let axles: usize = lane1.iter().map(|r| r.axle_count).sum();
+            if lane1.len() == 1 && axles == 5 {
+                found[usize::from(inner)] += 1;
+                if inner {
+                    errs.push((lane1[0].spacings_m[2] - gap_m).abs());
+                }
+            }
+        }
+    }
+    let n = runs.count();
+    let [off, on] = found;
+    assert!(
+        off <= n / 2,
+        "every axle found in {off} of {n} runs without the search: it tests nothing"
+    );
+    assert!(
+        on >= n * 4 / 5,
+        "every axle found in {on} of {n} runs with the search ({off} without)"
+    );
+    let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+    assert!(mean < 0.4, "mean steer spacing error {mean:.2} m: {errs:?}");
 }
 
 /// Wherever the isolated fit alone reads the truck right (its axles, spacings within 10 %), the

@@ -207,6 +207,20 @@ pub struct IdentifySettings {
     /// Step of the outer-axle test's search over the extra axle's spacing (m); the best is
     /// then refined to a fifth of it.
     pub outer_axle_step_m: f64,
+    /// Place the outer-axle test's extra axle where the gauge strains' and the isolated
+    /// strains' evidence together are largest: at each spacing the gauge fit's gain
+    /// N_eff·ln(RSS₀/RSS₁) plus the isolated fit's own (the vehicle held, the axle's one-axle
+    /// update on rows that cover every spacing; 0 where its isolated load is not positive).
+    /// The gauges tell that a light axle is there, not where (an axle further out is alone on
+    /// the span longer and absorbs more noise and vibration); the VSSBs' isolated strains
+    /// place it within their base. The test's acceptance is the gauges' alone, as without it.
+    pub outer_axle_joint: bool,
+    /// The outer-axle test searches inside the vehicle too: one more axle within every
+    /// spacing wide enough to hold one beyond the VSSB resolution (`group_max_spacing_m`, by
+    /// default the shortest VSSB base) of both its neighbours (a light axle between heavy
+    /// ones, such as a following truck's steer axle behind its leader, that the isolated
+    /// strains' matched filter misses under noise; a sub-axle is the group split's to judge).
+    pub outer_axle_inner: bool,
     /// Fit the bridge's vibration as a nuisance in the gauge fits of the outer-axle test (and
     /// of a split that finds a position of its own beyond the vehicle): one frequency, the
     /// peak of the fit's residual periodogram in `vibration_band_hz`, with per-gauge
@@ -411,6 +425,8 @@ impl Default for IdentifySettings {
             lateral_row_rate_hz: 128.0,
             outer_axle_penalty: 0.5,
             outer_axle_step_m: 1.0,
+            outer_axle_joint: false,
+            outer_axle_inner: false,
             outer_axle_vibration: true,
             gauge_speed_vibration: false,
             vibration_band_hz: [1.5, 15.0],
