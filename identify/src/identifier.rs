@@ -1383,9 +1383,13 @@ impl Identifier {
             Region { t_a: last, sign: 1.0, d_lo: d_min, d_hi: d_max, k: n },
         ];
         if s.outer_axle_inner {
-            // Inside, a position of its own: beyond the VSSB resolution of both neighbours
-            // (a sub-axle is the group split's to judge).
-            let d_lo = d_min.max(self.group_spacing(ci));
+            // Inside, a position of its own: a neighbour read as one position may hide a
+            // group of up to `group_max_axles` axles within ±(g − 1)/2 resolutions of it, and
+            // the new axle must lie a resolution beyond that (a sub-axle, or a group's axle
+            // read apart from its group, is the group split's to judge).
+            let res = self.group_spacing(ci);
+            let reach = 0.5 * s.group_max_axles.saturating_sub(1) as f64 * res;
+            let d_lo = d_min.max(res + reach);
             for (i, w) in veh.taus.windows(2).enumerate() {
                 let spacing = (w[1] - w[0]) * v;
                 if spacing >= 2.0 * d_lo {

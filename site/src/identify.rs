@@ -216,10 +216,15 @@ pub struct IdentifySettings {
     /// place it within their base. The test's acceptance is the gauges' alone, as without it.
     pub outer_axle_joint: bool,
     /// The outer-axle test searches inside the vehicle too: one more axle within every
-    /// spacing wide enough to hold one beyond the VSSB resolution (`group_max_spacing_m`, by
-    /// default the shortest VSSB base) of both its neighbours (a light axle between heavy
-    /// ones, such as a following truck's steer axle behind its leader, that the isolated
-    /// strains' matched filter misses under noise; a sub-axle is the group split's to judge).
+    /// spacing wide enough to hold a position of its own, at least r·(1 + (g − 1)/2) from both
+    /// neighbours (r the VSSB resolution, `group_max_spacing_m`, by default the shortest VSSB
+    /// base; g = `group_max_axles`: a neighbour read as one position may hide a group that
+    /// reaches (g − 1)/2 resolutions either side of it). A light axle between heavy ones, such
+    /// as a following truck's steer axle behind its leader, that the isolated strains'
+    /// matched filter misses under noise; a sub-axle, or a group's axle read apart from its
+    /// group, is the group split's to judge. Default on (`identify/NOTES.md` session 31:
+    /// following trucks both found 82.8 → 86.2 % on the whole matrix, every single-truck
+    /// reading the same).
     pub outer_axle_inner: bool,
     /// Fit the bridge's vibration as a nuisance in the gauge fits of the outer-axle test (and
     /// of a split that finds a position of its own beyond the vehicle): one frequency, the
@@ -426,7 +431,7 @@ impl Default for IdentifySettings {
             outer_axle_penalty: 0.5,
             outer_axle_step_m: 1.0,
             outer_axle_joint: false,
-            outer_axle_inner: false,
+            outer_axle_inner: true,
             outer_axle_vibration: true,
             gauge_speed_vibration: false,
             vibration_band_hz: [1.5, 15.0],
