@@ -16,6 +16,7 @@
 //! 4. **Final fit per vehicle** on its own lane's chain, the other vehicles' axles present as
 //!    interferers (amplitudes fitted, times fixed), twice so that interferers use refined
 //!    times; the number of axles is chosen by the penalised criterion (prune insignificant,
+//!    one more axle ahead, behind or inside found on the gauge strains: the outer-axle test,
 //!    add from the residual's matched filter), every position tested for an unresolved group
 //!    of up to `group_max_axles` axles.
 //!    A sub-axle (a split of a position, or an added axle closer than the VSSB resolution to
@@ -1344,12 +1345,14 @@ impl Identifier {
     }
 
     /// Time (at s_ref) of one more axle of `f`'s own vehicle ahead of its first axle or behind
-    /// its last, found on the chain's gauge strains with the site's influence lines (Moses'
+    /// its last (and with `outer_axle_inner` inside its spacings, a group's reach from both
+    /// neighbours), found on the chain's gauge strains with the site's influence lines (Moses'
     /// model on this girder, the vehicle's speed and passage times held): the place along
-    /// `[min_axle_spacing_m, max_axle_spacing_m]` on either side where the extra axle lowers
-    /// the residual most, returned when it passes `outer_axle_penalty`'s criterion over the
-    /// residual's effective rows with a plausible load. `None` without the lines or the test
-    /// (`outer_axle_test`).
+    /// `[min_axle_spacing_m, max_axle_spacing_m]` on either side (or inside) where the extra
+    /// axle lowers the residual most (with `outer_axle_joint`, where that and the isolated
+    /// strains' gain together are largest), returned when it passes `outer_axle_penalty`'s
+    /// criterion over the residual's effective rows with a plausible load. `None` without the
+    /// lines or the test (`outer_axle_test`).
     fn outer_axle(
         &self,
         ci: usize,
