@@ -1406,25 +1406,21 @@ impl Identifier {
             let reg = &regions[r];
             reg.t_a + reg.sign * (reg.d_lo + j as f64 * fine_step) / v
         };
-        // With `outer_axle_joint` the isolated strains' gain at every lattice point, which
-        // the candidates' scores add to the gauges'.
-        let (iso, iso_bar): (Option<Vec<Vec<f64>>>, f64) = if s.outer_axle_joint {
-            let times: Vec<f64> = (0..regions.len())
-                .flat_map(|r| (0..=j_max(&regions[r])).map(move |j| (r, j)))
-                .map(|(r, j)| time(r, j))
-                .collect();
-            match self.isolated_added_gains(ci, run, veh, interferers, &times) {
-                Some((g, bar)) => {
-                    let mut it = g.into_iter();
-                    let per: Vec<Vec<f64>> =
-                        regions.iter().map(|r| it.by_ref().take(j_max(r) + 1).collect()).collect();
-                    (Some(per), bar)
-                }
-                None => (None, 0.0),
-            }
-        } else {
-            (None, 0.0)
-        };
+        // With `outer_axle_joint` the isolated strains' gain at every lattice point (per
+        // region), which the candidates' scores add to the gauges', and its bar.
+        let iso: Option<(Vec<Vec<f64>>, f64)> = s
+            .outer_axle_joint
+            .then(|| {
+                let times: Vec<f64> = (0..regions.len())
+                    .flat_map(|r| (0..=j_max(&regions[r])).map(move |j| time(r, j)))
+                    .collect();
+                let (gains, bar) = self.isolated_added_gains(ci, run, veh, interferers, &times)?;
+                let mut it = gains.into_iter();
+                let per =
+                    regions.iter().map(|r| it.by_ref().take(j_max(r) + 1).collect()).collect();
+                Some((per, bar))
+            })
+            .flatten();
         let (ctx, basis, proj) = (&self.chains[ci], run.gauge?, run.gauge_proj.as_ref()?);
         let all = with_interferers(VehicleModel::fixed(v, veh.taus.clone()), interferers);
         let model = Model { oscillation: osc, ..self.model(Some(crop)) };
@@ -1432,7 +1428,7 @@ impl Identifier {
         // evidence's negative, −(N_eff·ln(RSS₀/RSS) + isolated gain); lower is better.
         let (rss0, neff0) = (base.rss.max(1e-300), base.effective_rows());
         let score = |r: usize, j: usize, rss: f64| match &iso {
-            Some(g) => -(neff0 * (rss0 / rss.max(1e-300)).ln() + g[r][j]),
+            Some((g, _)) => -(neff0 * (rss0 / rss.max(1e-300)).ln() + g[r][j]),
             None => rss,
         };
         // A coarse search over every region (every fifth lattice point), then the lattice
@@ -1478,7 +1474,7 @@ impl Identifier {
         // With the isolated strains' evidence, the two looks' margins must sum above zero
         // too (the isolated one against the axle count's criterion): a phantom where both
         // have a little of the noise's gain passes neither alone.
-        let joint_ok = iso.as_ref().is_none_or(|gains| margin + gains[r][j] - iso_bar > 0.0);
+        let joint_ok = iso.as_ref().is_none_or(|(g, bar)| margin + g[r][j] - bar > 0.0);
         let amps = &g.amplitudes[0];
         let top = amps.iter().fold(0.0, |m: f64, a| m.max(*a));
         (margin > 0.0 && joint_ok && amps[k] > s.min_relative_axle_load * top).then_some(t)

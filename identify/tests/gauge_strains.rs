@@ -54,42 +54,37 @@ fn a_light_steer_axle_lost_under_noise_is_found_on_the_gauge_strains() {
     // RMS: the isolated fit alone loses the steer in most runs (here: in all six). With
     // `outer_axle_joint` (the axle placed where the gauges' and the isolated strains'
     // evidence together are largest) the same holds.
-    for joint in [false, true] {
-        light_steer_found(joint);
-    }
-}
-
-fn light_steer_found(joint: bool) {
     let truck = Truck::three_axle();
-    let (mut on, mut off) = (site_with_lines(true), site_with_lines(false));
-    on.identify.outer_axle_joint = joint;
-    off.identify.outer_axle_joint = joint;
-    let (mut found_on, mut found_off) = (0, 0);
-    let mut steer_err = Vec::new();
     let seeds = 1..=6u64;
-    for seed in seeds.clone() {
-        for (site, found) in [(&on, &mut found_on), (&off, &mut found_off)] {
-            let out = identify(site, &truck, 20.0, 0.10, seed);
-            let r = main_record(&out).expect("the truck is found");
-            if r.axle_count == 3 {
-                *found += 1;
-                if site.identify.outer_axle_test {
-                    // A light axle under this noise is placed within about half a metre.
-                    let e = (r.spacings_m[0] - 4.27).abs();
-                    assert!(e < 1.0, "seed {seed}: spacings {:?}", r.spacings_m);
-                    steer_err.push(e);
-                }
+    let n = seeds.clone().count();
+    let steer_found = |site: &Site, seed: u64| {
+        let out = identify(site, &truck, 20.0, 0.10, seed);
+        let r = main_record(&out).expect("the truck is found");
+        (r.axle_count == 3).then(|| r.spacings_m[0])
+    };
+    let off = site_with_lines(false);
+    let found_off = seeds.clone().filter(|&seed| steer_found(&off, seed).is_some()).count();
+    assert!(found_off < n, "the isolated fit alone found every steer: the case tests nothing");
+    for joint in [false, true] {
+        let mut on = site_with_lines(true);
+        on.identify.outer_axle_joint = joint;
+        let mut steer_err = Vec::new();
+        for seed in seeds.clone() {
+            if let Some(spacing) = steer_found(&on, seed) {
+                // A light axle under this noise is placed within about half a metre.
+                let e = (spacing - 4.27).abs();
+                assert!(e < 1.0, "joint {joint}, seed {seed}: steer spacing {spacing}");
+                steer_err.push(e);
             }
         }
+        let found_on = steer_err.len();
+        assert_eq!(
+            found_on, n,
+            "joint {joint}: steer found in {found_on} of {n} runs (without the test {found_off})"
+        );
+        let mean = steer_err.iter().sum::<f64>() / n as f64;
+        assert!(mean < 0.5, "joint {joint}: mean steer spacing error {mean:.2} m: {steer_err:?}");
     }
-    let n = seeds.count();
-    assert!(found_off < n, "the isolated fit alone found every steer: the case tests nothing");
-    assert_eq!(
-        found_on, n,
-        "joint {joint}: steer found in {found_on} of {n} runs (without the test {found_off})"
-    );
-    let mean = steer_err.iter().sum::<f64>() / n as f64;
-    assert!(mean < 0.5, "joint {joint}: mean steer spacing error {mean:.2} m: {steer_err:?}");
 }
 
 /// `identify.outer_axle_inner`: a 2-axle truck (24.5 / 49 kN) following the HS20 truck (35.6
@@ -97,8 +92,8 @@ fn light_steer_found(joint: bool) {
 /// split parts them later): the follower's light steer between the leader's heavy tandem and
 /// its own rear axle is lost under 5 % noise in most runs, its rear axle read 12.9 m behind
 /// the leader. With the search inside the vehicle's spacings every axle is found in most runs
-/// (measured, seeds 1–10: 9 of 10 at 15 and at 20 m/s, against 3 and 5 without), the steer
-/// within half a metre of its place.
+/// (measured, seeds 1–10 at 15 and 20 m/s: 18 of 20 runs, against 8 without; the steer's
+/// spacing within 0.43 m, mean 0.16 m).
 #[test]
 fn a_following_trucks_light_steer_is_found_inside_the_vehicle() {
     let beam = Beam::Simple(L);

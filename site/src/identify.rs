@@ -213,7 +213,11 @@ pub struct IdentifySettings {
     /// update on rows that cover every spacing; 0 where its isolated load is not positive).
     /// The gauges tell that a light axle is there, not where (an axle further out is alone on
     /// the span longer and absorbs more noise and vibration); the VSSBs' isolated strains
-    /// place it within their base. The test's acceptance is the gauges' alone, as without it.
+    /// place it within their base. The axle is then accepted when the gauges' margin is
+    /// positive and, with the isolated gain added and `outer_axle_penalty` × its amplitudes ×
+    /// ln N taken off, still is. Default off (`identify/NOTES.md` session 31: axle count and
+    /// class up half a point on the whole matrix, GVW δmin 15.50 → 16.06 % and one phantom
+    /// record without a flag).
     pub outer_axle_joint: bool,
     /// The outer-axle test searches inside the vehicle too: one more axle within every
     /// spacing wide enough to hold a position of its own, at least r·(1 + (g − 1)/2) from both
